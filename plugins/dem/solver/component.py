@@ -144,37 +144,22 @@ class DemSolver(Component):
         return p
 
     def _walls(self, sim) -> tuple[list[Wall], tuple[bool, bool], tuple]:
-        cfg = self.config
-        lx, ly = sim.scene.skeleton.domain.size
-        box = (0.0, 0.0, float(lx), float(ly))
-        bcs = sim.scene.skeleton.boundaries
-        periodic = (bcs.x == "periodic", bcs.y == "periodic")
-        if cfg.domain_walls == "auto":
-            faces = [f for f in _FACE if bcs.face(f) != "periodic"]
-        elif cfg.domain_walls == "none":
-            faces = []
-        else:
-            faces = list(cfg.domain_walls)
-            for f in faces:
-                if bcs.face(f) == "periodic":
-                    raise ConfigError(f"face {f} is periodic and cannot be a DEM wall",
-                                      file=getattr(sim.scene, "source", None),
-                                      line=_line(sim.scene, ("dem", "domain_walls")),
-                                      key="dem.domain_walls")
-        vel = {}
-        for f in faces:
-            bc = bcs.face(f)
-            if getattr(bc, "type", None) == "wall":
-                vel[_FACE[f]] = tuple(bc.velocity)
-        walls = domain_walls(box, [_FACE[f] for f in faces], cfg.wall_material, vel)
-        walls += [Wall(tuple(w.point), tuple(w.normal), tuple(w.velocity), w.material,
-                       f"walls[{k}]") for k, w in enumerate(cfg.walls)]
-        return walls, periodic, box
+        return _scene_walls(sim.scene, self.config)
 
     def _error(self, sim, msg, loc: tuple):
-        scene = sim.scene
-        return ConfigError(msg, file=getattr(scene, "source", None), line=_line(scene, loc),
-                           key=".".join(map(str, loc)))
+        return _scene_error(sim.scene, msg, loc)
+
+    @classmethod
+    def check_scene(cls, scene, cfg: DemConfig, plan) -> None:
+        """``lbdem check``: the start-up refusals of :meth:`setup` that need no arrays
+        (overlapping particles unless ``allow_overlap``, particles cutting a domain wall)."""
+        items = getattr(scene.skeleton, "particles", None) or []
+        if not items:
+            return
+        p = particles_from_items(items)
+        walls, _, _ = _scene_walls(scene, cfg)
+        _check_start(scene, cfg, p, walls)
+
 
     def setup(self, sim) -> None:
         cfg = self.config
@@ -193,21 +178,7 @@ class DemSolver(Component):
             law = self.contact.make_law(n_materials=n_mat)
         except ValueError as exc:
             raise self._error(sim, str(exc), ("dem", "contact")) from None
-        if not cfg.allow_overlap:
-            try:
-                p.check_no_overlap(where="particles")
-            except ConfigError as exc:
-                raise self._error(sim, exc.message, ("particles",)) from None
-        # particles must not cut a domain wall
-        for w in walls[:len(walls) - len(cfg.walls)]:
-            d = (p.x - w.point[0]) * w.normal[0] + (p.y - w.point[1]) * w.normal[1] - p.radius
-            bad = np.flatnonzero(d < -1e-9 * p.radius)
-            if bad.size:
-                i = int(bad[0])
-                raise self._error(
-                    sim, f"{bad.size} particle(s) cut or lie beyond the {w.name} domain wall, "
-                    f"e.g. particle {i} at ({p.x[i]:.6g}, {p.y[i]:.6g}) m with radius "
-                    f"{p.radius[i]:.6g} m: ids {', '.join(map(str, bad[:10]))}", ("particles",))
+        _check_start(sim.scene, cfg, p, walls)
         fluid_density = None
         fluid = getattr(scene, "components", {}).get("fluid")
         if cfg.buoyancy == "reduced_gravity":
@@ -314,3 +285,58 @@ class DemSolver(Component):
                 "particles": {"id": list(range(p.n)), "x": p.x.tolist(), "y": p.y.tolist(),
                               "vx": p.vx.tolist(), "vy": p.vy.tolist(),
                               "omega": p.omega.tolist()}}
+
+
+def _scene_error(scene, msg, loc: tuple):
+    return ConfigError(msg, file=getattr(scene, "source", None), line=_line(scene, loc),
+                       key=".".join(map(str, loc)))
+
+
+def _check_start(scene, cfg: DemConfig, p: Particles, walls) -> None:
+    """Refuse overlapping particles (unless ``allow_overlap``) and particles cutting a
+    domain wall (ConfigError located at ``particles``)."""
+    if not cfg.allow_overlap:
+        try:
+            p.check_no_overlap(where="particles")
+        except ConfigError as exc:
+            raise _scene_error(scene, exc.message, ("particles",)) from None
+    # particles must not cut a domain wall
+    for w in walls[:len(walls) - len(cfg.walls)]:
+        d = (p.x - w.point[0]) * w.normal[0] + (p.y - w.point[1]) * w.normal[1] - p.radius
+        bad = np.flatnonzero(d < -1e-9 * p.radius)
+        if bad.size:
+            i = int(bad[0])
+            raise _scene_error(
+                scene, f"{bad.size} particle(s) cut or lie beyond the {w.name} domain wall, "
+                f"e.g. particle {i} at ({p.x[i]:.6g}, {p.y[i]:.6g}) m with radius "
+                f"{p.radius[i]:.6g} m: ids {', '.join(map(str, bad[:10]))}", ("particles",))
+
+
+def _scene_walls(scene, cfg: DemConfig) -> tuple[list[Wall], tuple[bool, bool], tuple]:
+    """The DEM walls of a scene: its non-periodic domain faces (``domain_walls``) and the
+    planar ``walls``; the periodic flags and the domain box."""
+    lx, ly = scene.skeleton.domain.size
+    box = (0.0, 0.0, float(lx), float(ly))
+    bcs = scene.skeleton.boundaries
+    periodic = (bcs.x == "periodic", bcs.y == "periodic")
+    if cfg.domain_walls == "auto":
+        faces = [f for f in _FACE if bcs.face(f) != "periodic"]
+    elif cfg.domain_walls == "none":
+        faces = []
+    else:
+        faces = list(cfg.domain_walls)
+        for f in faces:
+            if bcs.face(f) == "periodic":
+                raise ConfigError(f"face {f} is periodic and cannot be a DEM wall",
+                                  file=getattr(scene, "source", None),
+                                  line=_line(scene, ("dem", "domain_walls")),
+                                  key="dem.domain_walls")
+    vel = {}
+    for f in faces:
+        bc = bcs.face(f)
+        if getattr(bc, "type", None) == "wall":
+            vel[_FACE[f]] = tuple(bc.velocity)
+    walls = domain_walls(box, [_FACE[f] for f in faces], cfg.wall_material, vel)
+    walls += [Wall(tuple(w.point), tuple(w.normal), tuple(w.velocity), w.material,
+                   f"walls[{k}]") for k, w in enumerate(cfg.walls)]
+    return walls, periodic, box

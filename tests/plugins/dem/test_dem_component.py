@@ -175,9 +175,15 @@ def test_scene_errors_are_located():
         lbdem.load_scene(bad)
     assert err.value.key.startswith("particles.1") and err.value.line == 6
     bad = DRY.replace("[0.15, 0.05]", "[0.06, 0.05]")
+    for refuse in (lambda s: lbdem.plan_lattice(lbdem.load_scene(s)),  # `lbdem check`
+                   lambda s: lbdem.Simulation(lbdem.load_scene(s))):
+        with pytest.raises(ConfigError) as err:
+            refuse(bad)
+        assert "(0, 1)" in str(err.value) and err.value.line == 4
+    # a disk cutting a domain wall, refused at check time too
     with pytest.raises(ConfigError) as err:
-        lbdem.Simulation(lbdem.load_scene(bad))
-    assert "(0, 1)" in str(err.value) and err.value.line == 4
+        lbdem.plan_lattice(lbdem.load_scene(DRY.replace("[0.15, 0.05]", "[0.195, 0.05]")))
+    assert "xhi domain wall" in str(err.value) and "ids 1" in str(err.value)
     bad = DRY.replace("substeps: 10", "substeps: 10\n  dt: 1.0e-3")
     with pytest.raises(ConfigError) as err:
         lbdem.plan_lattice(lbdem.load_scene(bad))  # what `lbdem check` runs
@@ -193,3 +199,17 @@ def test_benchmark_runs_and_reports(walls):
     assert r["n_particles"] == 600 and r["us_per_particle_step"] > 0
     assert 3.5 < r["contacts_per_particle"] < 6.5  # fewer at the walls of a small box
     assert r["kernel"] == "linear_spring_dashpot/history, serial"
+
+
+def test_lbdem_check_refuses_overlapping_particles(tmp_path, cli):
+    """Issue 4: `lbdem check` refuses particles overlapping at start, naming the
+    file, the line and the ids (exit status 2), before anything is allocated."""
+    bad = tmp_path / "overlap.yaml"
+    bad.write_text(DRY.replace("[0.15, 0.05]", "[0.06, 0.05]"))
+    r = cli("check", bad)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"{bad}:4" in r.stderr and "(0, 1)" in r.stderr and "allow" in r.stderr
+    good = tmp_path / "good.yaml"
+    good.write_text(DRY)
+    r = cli("check", good)
+    assert r.returncode == 0 and "OK" in r.stdout, r.stdout + r.stderr

@@ -125,12 +125,26 @@ def test_displacement_criterion_never_misses_a_contact():
     assert eng.rebuilds > 5  # the criterion did trigger rebuilds
 
 
-def test_one_particle_skips_the_search():
+def test_one_particle_skips_the_search(monkeypatch):
+    """Issue 4: the neighbour search is skipped entirely with one particle: neither
+    the binning nor the pair build is called (both are made to fail here), while two
+    particles do call them (so the patch is the one the engine uses)."""
+    import lbdem.plugins.dem.solver.engine as engine_module
+
+    def boom(*args):
+        raise AssertionError("the pair search ran")
+
+    law = lsd.make_law(stiffness=1e4, friction=0.0)
+    monkeypatch.setattr(engine_module.K, "bin_particles", boom)
+    monkeypatch.setattr(engine_module.K, "build_pairs_cells", boom)
     p = Particles.from_arrays([0.5], [0.5], 0.1, 1000.0, vx=[1.0])
-    eng = DEMEngine(p, lsd.make_law(stiffness=1e4, friction=0.0), dt=1e-3, box=(0, 0, 1, 1))
+    eng = DEMEngine(p, law, dt=1e-3, box=(0, 0, 1, 1))
     eng.step(10)
     assert eng.pairs.n == 0
     assert abs(p.x[0] - 0.51) < 1e-12
+    two = Particles.from_arrays([0.3, 0.7], [0.5, 0.5], 0.1, 1000.0)
+    with pytest.raises(AssertionError, match="the pair search ran"):
+        DEMEngine(two, law, dt=1e-3, box=(0, 0, 1, 1)).step(1)
 
 
 def test_wall_candidates_follow_particles_and_moving_walls():
