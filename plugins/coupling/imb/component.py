@@ -26,6 +26,7 @@ from lbdem.plugins.fluid.lbm_d2q9 import slots as S
 from lbdem.plugins.solid_fraction.common import SolidFractionStrategy
 
 _EMPTY_F = np.empty(0, np.float64)
+_EMPTY_2D = np.empty((0, 0), np.float64)
 
 from ..common import CouplingBase, CouplingError
 from . import kernels as K
@@ -48,6 +49,9 @@ class Imb(CouplingBase):
 
     name = "imb"
     Config = ImbConfig
+    #: deep interior cells of the fused path as row spans (geometry_spans);
+    #: False: every covered cell in the cell list (geometry_disjoint)
+    use_spans = True
 
     def setup(self, sim) -> None:
         super().setup(sim)
@@ -79,6 +83,15 @@ class Imb(CouplingBase):
                              and self.fmode != K.FORCE_PAPER
                              and isinstance(self.sf, SolidFractionStrategy))
         self._lpbuf = np.empty((6, self.n))
+        self.nspans = 0
+        self.ndeep = 0
+        self._m = 0
+        self._counts = np.zeros(2, np.int64)
+        #: parallel kernels only with more than one numba thread (the count is
+        #: set before the components' set-up; numba.get_num_threads() costs
+        #: about 10 us right after the fluid sweep)
+        self._threaded = numba.get_num_threads() > 1
+        self._FT = None
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
 
@@ -99,6 +112,10 @@ class Imb(CouplingBase):
         self.buf = np.empty((cap, 9))
         self.fe = np.empty((cap, 2))
         self.te = np.empty(cap)
+        self.spans = np.empty((cap, K.SPAN_COLUMNS), np.int64)
+        self.dmom = np.empty((cap, 3))
+        self.fd = np.empty((cap, 3))
+        self.ring_e = np.empty(cap, np.int64)
         self._slot_cache = {}
         self._pargs = None
         self._gargs = None
@@ -170,12 +187,25 @@ class Imb(CouplingBase):
                 (st.nya, st.nxa, st.kind, st.rd, st.wr, st.zh_type, self.has_open_faces,
                  self.ucell, self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior,
                  self.wr, self.kk, self.status, self.fluid.f.reshape(-1), self.buf))
-        g = (K.geometry_disjoint_parallel
-             if m >= K.PARALLEL_MIN_CELLS and numba.get_num_threads() > 1
-             else K.geometry_disjoint)
-        nu = g(self._cb, self._fb, off, *a[0], parity, *a[1])
+        self._m = m
+        if self.use_spans:
+            cnt = self._counts
+            g = (K.geometry_spans_parallel
+                 if m >= K.PARALLEL_MIN_CELLS and self._threaded
+                 else K.geometry_spans)
+            nu = g(self._cb, self._fb, off, *a[0], parity, *a[1], self.spans, self.dmom,
+                   self.ring_e, cnt)
+            self.nspans = int(cnt[0])
+            self.ndeep = int(cnt[1])
+        else:
+            g = (K.geometry_disjoint_parallel
+                 if m >= K.PARALLEL_MIN_CELLS and self._threaded
+                 else K.geometry_disjoint)
+            nu = g(self._cb, self._fb, off, *a[0], parity, *a[1])
+            self.nspans = self.ndeep = 0
         if nu < 0:
             self.nu = 0
+            self.nspans = self.ndeep = 0
             self._zou_he(-1 - nu)
         self.nu = nu
         if self._slot_cache:
@@ -186,6 +216,7 @@ class Imb(CouplingBase):
         slots for that parity and the gather, in the same kernel call."""
         cells, fracs, pid = self._lists(X, Y, R)
         m = cells.shape[0]
+        self.nspans = self.ndeep = 0
         prev_nu = self.nu
         if self.fmode == K.FORCE_PAPER and prev_nu and m > self.cap:
             K.clear_mask(self.ucell, prev_nu, self.inside)   # before the buffers are replaced
@@ -223,7 +254,7 @@ class Imb(CouplingBase):
                 self._zou_he(-1 - nu)
             self.nu = nu
             sg = (K.slots_gather_parallel
-                  if nu >= K.PARALLEL_MIN_CELLS and numba.get_num_threads() > 1
+                  if nu >= K.PARALLEL_MIN_CELLS and self._threaded
                   else K.slots_gather)
             sg(self.ucell, nu, self.nx, self.ny, parity, st.nya, st.nxa, st.kind, st.rd, st.wr,
                self.wr, self.kk, self.status, self.fluid.f.reshape(-1), self.buf)
@@ -271,6 +302,9 @@ class Imb(CouplingBase):
                                        u.dt / u.dx, u.dt, lp, self.nx, self.ny,
                                        self.periodic[0], self.periodic[1])
             self._lp = lp
+            # the post-pass's force and torque arrays, allocated here: a NumPy
+            # call right after the fluid sweep costs microseconds
+            self._FT = (np.zeros((self.n, 2)), np.zeros(self.n))
             if disjoint:
                 self._geometry_disjoint(lp[0], lp[1], lp[5], p)
             else:
@@ -299,13 +333,25 @@ class Imb(CouplingBase):
         if a is None or a[1][-3] is not fl.par:
             st = self.st
             X, Y, U, V, OM, R = self._lpbuf
+            fsi, tsi = self.si_factors()
             a = self._pargs = (
                 (fl.f.reshape(-1), self.buf, self.wr, self.kk, st.corr, self.status),
                 (self.ucell, self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior,
                  self.nx, self.ny, self.periodic[0], self.periodic[1], X, Y, U, V, OM,
                  self.inside, self.op, self.fmode, fl.par, st.relax, st.forcing),
-                (st.nya, st.nxa))
+                (st.nya, st.nxa, self.spans, self.dmom, self.fd, fsi, tsi))
         return a
+
+    def _history_slot(self):
+        """``(history, row)`` for the post kernel's publish (``row = -1`` and an
+        empty array without a history; grown when full); the row is counted by
+        :meth:`published`."""
+        h = self._history
+        if h is None:
+            return _EMPTY_2D, -1
+        if self._nhist == h.shape[0]:
+            h = self._history = np.concatenate([h, np.empty_like(h)])
+        return h, self._nhist
 
     def run_post_fluid(self, sim) -> None:
         parity = self.check_parity()
@@ -313,16 +359,16 @@ class Imb(CouplingBase):
             return
         if self._fusable:
             head, mid, tail = self._post_args()
-            F = np.zeros((self.n, 2))
-            T = np.zeros(self.n)
-            post = (K.post if self.nu >= K.PARALLEL_MIN_CELLS and numba.get_num_threads() > 1
+            F, T = self._FT or (np.zeros((self.n, 2)), np.zeros(self.n))
+            self._FT = None
+            post = (K.post if (self.nu + self.ndeep >= K.PARALLEL_MIN_CELLS
+                               and self._threaded)
                     else K.post_serial)
-            post(*head, self.nu, *mid, F, T, self.fe, self.te, parity, *tail)
-            fsi, tsi = self.si_factors()
             pa = self.p
-            row = self.history_row()
-            K.publish_si(F, T, fsi, tsi, pa.hfx, pa.hfy, pa.htorque,
-                         _EMPTY_F if row is None else row)
+            h, k = self._history_slot()
+            # the mixed collision, the forces and their SI values in one call
+            post(*head, self.nu, *mid, F, T, self.fe, self.te, parity, self.nspans, *tail,
+                 pa.hfx, pa.hfy, pa.htorque, h, k)
             self.published(F, T)
             self.move_prescribed(sim)
             return
@@ -331,14 +377,15 @@ class Imb(CouplingBase):
         F = np.zeros((self.n, 2))
         T = np.zeros(self.n)
         st = self.st
-        par = self.nu >= K.PARALLEL_MIN_CELLS and numba.get_num_threads() > 1
+        par = self.nu >= K.PARALLEL_MIN_CELLS and self._threaded
         post = K.post if par else K.post_serial
         post(self.fluid.f.reshape(-1), self.buf, wr, kk, st.corr, status, self.nu, self.ucell,
              self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior, self.nx, self.ny,
              self.periodic[0], self.periodic[1], X, Y, U, V, OM, self.inside, self.op,
              self.fmode, self.fluid.par, st.relax, st.forcing, F, T, self.fe, self.te, parity,
-             st.nya, st.nxa)
-        self.publish(sim, F, T)
+             0, st.nya, st.nxa, self.spans, self.dmom, self.fd, *self.si_factors(),
+             self.p.hfx, self.p.hfy, self.p.htorque, *self._history_slot())
+        self.published(F, T)
         self.move_prescribed(sim)
 
     # -- reporting ---------------------------------------------------------------
@@ -346,11 +393,20 @@ class Imb(CouplingBase):
         """Lattice momentum per step the uniform body force puts into the fluid:
         ``g * sum_cells (1 - B)`` (fully covered cells get none)."""
         gx, gy = (float(v) for v in self.fluid.par[4:6])
-        w = self.nx * self.ny - float(self.bcell[:self.nu].sum())
+        if self.ndeep:
+            # the spans' cells are not in bcell: B of every list entry, in list
+            # order (bcell of the per-cell path, the same sum)
+            eps = np.minimum(self._fb[:self._m], 1.0)
+            if self.wmode == K.WEIGHT_B2:
+                a = self.tau - 0.5
+                eps = eps * a / ((1.0 - eps) + a)
+            w = self.nx * self.ny - float(eps.sum())
+        else:
+            w = self.nx * self.ny - float(self.bcell[:self.nu].sum())
         return np.array([gx * w, gy * w])
 
     def describe(self):
         c = self.config
         return {"weighting": c.weighting, "solid_operator": c.solid_operator,
                 "force": c.force, "solid_fraction": getattr(self, "sf", None) and self.sf.name,
-                "cells_coupled": int(getattr(self, "nu", 0))}
+                "cells_coupled": int(getattr(self, "nu", 0)) + int(getattr(self, "ndeep", 0))}

@@ -208,15 +208,25 @@ CHUNK = 64
 @njit(cache=True)
 def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, bcell,
            interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-           fe, te, F, T, direct, parity, nya, nxa):
+           fe, te, F, T, direct, parity, nya, nxa, nu, spans, nspans, dmom, fd):
     """Mixed collision of cells u0 <= u < u1. Force and torque per entry into the
     scratch ``fe``, ``te`` or, with ``direct``, added to ``F``, ``T`` in entry
     order (the order of :func:`_reduce`: the same sums to the bit).
     ``parity``: of the gather (the write slots of DEEP_MOMENTS cells; ``nya``,
     ``nxa`` the fluid's allocated shape).
+    Deep interior row spans (``spans``, ``nspans`` of them, see
+    :func:`geometry_spans`; moments in ``dmom``): span s is processed right
+    before cell ``spans[s, 3]`` (the entry order of the solid-fraction lists;
+    the spans after the last cell with the chunk that ends at ``nu``), its
+    forces per deep cell into ``fd`` or, with ``direct``, added to ``F``, ``T``.
     (One call per chunk: a numba call passing arrays costs their reference counts.)"""
     pl = nya * nxa
     inv_nx = 1.0 / nx
+    # spans of this chunk: split in [u0, u1), and those at nu with the last chunk
+    ulim = u1 if u1 < nu else u1 + 1
+    s = 0
+    while s < nspans and spans[s, 3] < u0:
+        s += 1
     f = np.empty(9)
     out = np.empty(9)
     feq = np.empty(9)
@@ -227,7 +237,101 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
     gx = par[4]
     gy = par[5]
     shift = np.float64(par[6])
-    for u in range(u0, u1):
+    for u in range(u0, u1 + 1):
+        while s < nspans and spans[s, 3] == u and u < ulim:
+            # one row of deep interior cells of one particle: f* = f^eq(rho, u_s),
+            # written by the AA rule; the arithmetic of the deep branch below
+            y = spans[s, 0]
+            p = spans[s, 4]
+            kd = spans[s, 5]
+            dy = y + 0.5 - Y[p]
+            if py:
+                dy -= ny * math.floor(dy / ny + 0.5)
+            x0 = spans[s, 1]
+            x1 = spans[s, 2]
+            Xp = X[p]
+            Up = U[p]
+            Vp = V[p]
+            Op = OM[p]
+            usr = Up - Op * dy
+            # the populations (no dependence from cell to cell), then the forces
+            # in cell order; the arithmetic of the deep branch below
+            k0 = kd - x0
+            b0 = y * nxa
+            if parity == 0:
+                # fl[OPPOSITE[q] * pl + b] = eq[q]
+                o0, o1, o2, o3 = b0, 3 * pl + b0, pl + b0, 4 * pl + b0
+                o4, o5, o6, o7 = 2 * pl + b0, 7 * pl + b0, 5 * pl + b0, 8 * pl + b0
+                o8 = 6 * pl + b0
+            else:
+                # fl[q * pl + b + CY[q] * nxa + CX[q]] = eq[q]
+                o0 = b0
+                o1 = pl + b0 + 1
+                o2 = 3 * pl + b0 - 1
+                o3 = 2 * pl + b0 + nxa
+                o4 = 4 * pl + b0 - nxa
+                o5 = 5 * pl + b0 + nxa + 1
+                o6 = 7 * pl + b0 - nxa - 1
+                o7 = 6 * pl + b0 + nxa - 1
+                o8 = 8 * pl + b0 - nxa + 1
+            for x in range(x0, x1 + 1):
+                rho = dmom[k0 + x, 0]
+                dx = x + 0.5 - Xp
+                if px:
+                    dx -= nx * math.floor(dx / nx + 0.5)
+                us = usr
+                vs = Vp + Op * dx
+                ussq = 1.5 * (us * us + vs * vs)
+                base = 1.0 - ussq
+                r1 = W[1] * rho
+                r2 = W[5] * rho
+                ca = 3.0 * us
+                cb = 3.0 * vs
+                cc = ca + cb
+                cd = cb - ca
+                sa = r1 * (base + 0.5 * ca * ca)
+                sb = r1 * (base + 0.5 * cb * cb)
+                sc = r2 * (base + 0.5 * cc * cc)
+                sd = r2 * (base + 0.5 * cd * cd)
+                fl[o0 + x] = W[0] * rho * base
+                fl[o1 + x] = sa + r1 * ca
+                fl[o2 + x] = sa - r1 * ca
+                fl[o3 + x] = sb + r1 * cb
+                fl[o4 + x] = sb - r1 * cb
+                fl[o5 + x] = sc + r2 * cc
+                fl[o6 + x] = sc - r2 * cc
+                fl[o7 + x] = sd + r2 * cd
+                fl[o8 + x] = sd - r2 * cd
+            if fmode != FORCE_PAPER:
+                for x in range(x0, x1 + 1):
+                    rho = dmom[k0 + x, 0]
+                    dx = x + 0.5 - Xp
+                    if px:
+                        dx -= nx * math.floor(dx / nx + 0.5)
+                    vs = Vp + Op * dx
+                    fpx = dmom[k0 + x, 1] - rho * usr
+                    fpy = dmom[k0 + x, 2] - rho * vs
+                    if direct:
+                        F[p, 0] += fpx
+                        F[p, 1] += fpy
+                        T[p] += dx * fpy - dy * fpx
+                    else:
+                        fd[k0 + x, 0] = fpx
+                        fd[k0 + x, 1] = fpy
+                        fd[k0 + x, 2] = dx * fpy - dy * fpx
+            else:
+                for x in range(x0, x1 + 1):
+                    if direct:
+                        F[p, 0] += 0.0
+                        F[p, 1] += 0.0
+                        T[p] += 0.0
+                    else:
+                        fd[k0 + x, 0] = 0.0
+                        fd[k0 + x, 1] = 0.0
+                        fd[k0 + x, 2] = 0.0
+            s += 1
+        if u == u1:
+            break
         if status[u] != 0:
             if not direct:
                 for e in range(ustart[u], ustart[u + 1]):
@@ -410,57 +514,105 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
             for q in range(9):
                 fl[wr[u, q]] = out[q] + corr_t[k, q] * rho
         else:
-            for q in range(9):
-                fl[wr[u, q]] = out[q]
+            # an ordinary cell (status 0, no table row): its write slots by the
+            # AA rule (never on the domain border, so no wrap; ``wr`` holds the
+            # same slots where a geometry path stored them)
+            base = y * nxa + x
+            if parity == 0:
+                for q in range(9):
+                    fl[OPPOSITE[q] * pl + base] = out[q]
+            else:
+                for q in range(9):
+                    fl[q * pl + base + CY[q] * nxa + CX[q]] = out[q]
 
 
 @njit(cache=True)
 def _post_chunk(ch, fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
                 interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-                fe, te, F, T, parity, nya, nxa):
+                fe, te, F, T, parity, nspans, nya, nxa, spans, dmom, fd):
     _cells(ch * CHUNK, min(nu, (ch + 1) * CHUNK), fl, buf, wr, kk, corr_t, status, ucell,
            ustart, e_pid, e_bp, bcell, interior, nx, ny, px, py, X, Y, U, V, OM, inside, op,
-           fmode, par, relax, forcing, fe, te, F, T, False, parity, nya, nxa)
+           fmode, par, relax, forcing, fe, te, F, T, False, parity, nya, nxa, nu, spans, nspans,
+           dmom, fd)
 
 
 @njit(cache=True, inline="always")
-def _reduce(nu, ustart, e_pid, fe, te, F, T):
-    for e in range(ustart[nu]):
-        p = e_pid[e]
-        F[p, 0] += fe[e, 0]
-        F[p, 1] += fe[e, 1]
-        T[p] += te[e]
+def _reduce(nu, ustart, e_pid, fe, te, F, T, spans, nspans, fd):
+    """The per-entry and per-deep-cell scratch into ``F``, ``T`` in the order of
+    :func:`_cells` with ``direct`` (span s before cell ``spans[s, 3]``)."""
+    s = 0
+    for u in range(nu + 1):
+        while s < nspans and spans[s, 3] == u:
+            p = spans[s, 4]
+            k0 = spans[s, 5]
+            for k in range(k0, k0 + spans[s, 2] - spans[s, 1] + 1):
+                F[p, 0] += fd[k, 0]
+                F[p, 1] += fd[k, 1]
+                T[p] += fd[k, 2]
+            s += 1
+        if u == nu:
+            break
+        for e in range(ustart[u], ustart[u + 1]):
+            p = e_pid[e]
+            F[p, 0] += fe[e, 0]
+            F[p, 1] += fe[e, 1]
+            T[p] += te[e]
+
+
+@njit(cache=True, nogil=True)
+def _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, krow):
+    """:func:`publish_si` with the history row ``hist[krow]`` (none for
+    ``krow < 0``), in the post-pass's call (one call less per step)."""
+    n = T.shape[0]
+    for i in range(n):
+        hfx[i] = F[i, 0] * fsi
+        hfy[i] = F[i, 1] * fsi
+        htorque[i] = T[i] * tsi
+    if krow >= 0:
+        for i in range(n):
+            hist[krow, 2 * i] = F[i, 0]
+            hist[krow, 2 * i + 1] = F[i, 1]
+            hist[krow, 2 * n + i] = T[i]
 
 
 @njit(cache=True, parallel=True, nogil=True)
 def post(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell, interior, nx,
          ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing, F, T, fe, te,
-         parity, nya, nxa):
+         parity, nspans, nya, nxa, spans, dmom, fd, fsi, tsi, hfx, hfy, htorque, hist, krow):
     """The mixed collision of the ``nu`` cells from their gathered populations,
     written to their write slots ``wr`` (plus the fluid's wall term
-    ``corr_t[kk] * rho`` for cells with a table row ``kk >= 0``), in parallel
-    over chunks of cells (every cell owns its slots);
+    ``corr_t[kk] * rho`` for cells with a table row ``kk >= 0``), and of the
+    ``nspans`` deep interior row spans (:func:`geometry_spans`; 0 without), in
+    parallel over chunks of cells (every cell owns its slots);
     then, serially, each particle's force added to ``F`` (n, 2) and torque to
-    ``T`` (n,) from the per-entry scratch ``fe`` (m, 2), ``te`` (m,)."""
+    ``T`` (n,) from the per-entry scratch ``fe`` (m, 2), ``te`` (m,) and the
+    per-deep-cell scratch ``fd`` (ndeep, 3). Then :func:`publish_si` (SI values
+    ``F fsi``, ``T tsi`` to ``hfx, hfy, htorque``; with ``krow >= 0`` the history
+    row ``hist[krow] = (F.ravel(), T)``)."""
     nch = (nu + CHUNK - 1) // CHUNK
+    if nch == 0 and nspans > 0:
+        nch = 1
     for ch in prange(nch):
         _post_chunk(ch, fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
                     interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax,
-                    forcing, fe, te, F, T, parity, nya, nxa)
-    _reduce(nu, ustart, e_pid, fe, te, F, T)
+                    forcing, fe, te, F, T, parity, nspans, nya, nxa, spans, dmom, fd)
+    _reduce(nu, ustart, e_pid, fe, te, F, T, spans, nspans, fd)
+    _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, krow)
 
 
 @njit(cache=True, nogil=True)
 def post_serial(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
                 interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-                F, T, fe, te, parity, nya, nxa):
+                F, T, fe, te, parity, nspans, nya, nxa, spans, dmom, fd, fsi, tsi, hfx, hfy,
+                htorque, hist, krow):
     """:func:`post` on one thread, the forces added to ``F``, ``T`` directly (in
     the same order as :func:`post`'s reduction: the same figures to the bit;
-    ``fe``, ``te`` are not used). A parallel region costs more than it saves
-    below ``PARALLEL_MIN_CELLS`` cells, and on one thread."""
+    ``fe``, ``te``, ``fd`` are not used). A parallel region costs more than it
+    saves below ``PARALLEL_MIN_CELLS`` cells, and on one thread."""
     _cells(0, nu, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, bcell,
            interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-           fe, te, F, T, True, parity, nya, nxa)
+           fe, te, F, T, True, parity, nya, nxa, nu, spans, nspans, dmom, fd)
+    _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, krow)
 
 
 #: below this many coupled cells the post-pass runs on one thread
@@ -749,6 +901,304 @@ def geometry_disjoint_parallel(cells, fracs, offsets, ids, tau, mode, nx, ny, px
                      py, X, Y, R, parity, nya, nxa, kind, rd_t, wr_t, ucell, ustart, e_pid, e_bp,
                      bcell, interior, wr, kk, status, fl, buf)
     return m
+
+
+# ---------------------------------------------------------------------------
+# deep interior as row spans (one call per step, serial)
+# ---------------------------------------------------------------------------
+#: columns of ``spans``: row y, first and last column x0, x1, the cell before
+#: which the post-pass takes the span (``split``), particle, first deep index
+SPAN_COLUMNS = 6
+
+
+@njit(cache=True, inline="always")
+def _deep(x, ay, Xp, R2):
+    """The deep-interior test of :func:`build_cells` for column ``x`` of a row
+    with ``ay = |dy| + 3/2`` (unwrapped offsets)."""
+    ax = abs(x + 0.5 - Xp) + 1.5
+    return ax * ax + ay * ay <= R2
+
+
+@njit(cache=True, nogil=True)
+def deep_spans(n, ids, X, Y, R, nx, ny, px, py, kind, spans, pso):
+    """Rows of deep interior cells of each particle ``ids[i]``: the cells whose
+    3 x 3 block lies inside the disk (the test of :func:`build_cells`:
+    ``(|dx| + 3/2)^2 + (|dy| + 3/2)^2 <= R^2`` for the cell-centre offset), one
+    span ``[x0, x1]`` per row (the test is monotone in ``|dx|``), in ascending
+    rows; ``spans[s] = (y, x0, x1, -, p, k0)`` with ``k0`` the index of its first
+    cell counted over all spans, ``pso[i]:pso[i + 1]`` the spans of list i.
+    Returns the number of spans, or -1 when they cannot replace the per-cell
+    path: a span cell outside the domain (no wrap here) or not an ordinary
+    cell (``kind != -1``), a box wider than a periodic domain, rows with a gap."""
+    ns = 0
+    kd = 0
+    pso[0] = 0
+    for i in range(n):
+        p = ids[i]
+        Xp = X[p]
+        Yp = Y[p]
+        R2 = R[p] * R[p]
+        if (px and 2.0 * R[p] + 2.0 >= nx) or (py and 2.0 * R[p] + 2.0 >= ny):
+            return -1
+        ylo = int(math.floor(Yp - R[p])) - 1
+        yhi = int(math.ceil(Yp + R[p])) + 1
+        last = -1
+        for y in range(ylo, yhi + 1):
+            ay = abs(y + 0.5 - Yp) + 1.5
+            if 2.25 + ay * ay > R2:
+                continue
+            h = math.sqrt(R2 - ay * ay) - 1.5
+            xa = int(math.floor(Xp - 0.5 - h)) - 1
+            xb = int(math.ceil(Xp - 0.5 + h)) + 1
+            while xa <= xb and not _deep(xa, ay, Xp, R2):
+                xa += 1
+            while xb >= xa and not _deep(xb, ay, Xp, R2):
+                xb -= 1
+            if xa > xb:
+                continue
+            if last >= 0 and y != last + 1:
+                return -1
+            last = y
+            if y < 0 or y >= ny or xa < 0 or xb >= nx:
+                return -1
+            for x in range(xa, xb + 1):
+                if kind[y, x] != -1:
+                    return -1
+            if ns >= spans.shape[0]:
+                return -1
+            spans[ns, 0] = y
+            spans[ns, 1] = xa
+            spans[ns, 2] = xb
+            spans[ns, 3] = -1
+            spans[ns, 4] = p
+            spans[ns, 5] = kd
+            kd += xb - xa + 1
+            ns += 1
+        pso[i + 1] = ns
+    return ns
+
+
+@njit(cache=True, nogil=True)
+def _span_filter(cells, fracs, offsets, ids, nx, spans, pso, ns, ring_e, e_pid):
+    """Take the spans' cells out of the lists: ``ring_e[r]`` the entry of ring
+    cell r (the other cells, in list order), ``e_pid[r]`` its particle,
+    ``spans[s, 3]`` the ring cells before span s. Returns the number of ring
+    cells, or -1 where a span is not in the lists as it should be (its cells
+    one after the other from its first one, each with a fraction >= FULL, the
+    spans in their order)."""
+    n = offsets.shape[0] - 1
+    nr = 0
+    found = 0
+    for i in range(n):
+        p = ids[i]
+        sp = pso[i]
+        sb = pso[i + 1]
+        # first cell of the next span (the lists are in row order, so the spans
+        # come in theirs; any other order is refused below)
+        cs = spans[sp, 0] * nx + spans[sp, 1] if sp < sb else -1
+        e = offsets[i]
+        e1 = offsets[i + 1]
+        while e < e1:
+            c = cells[e]
+            if c == cs:
+                ln = spans[sp, 2] - spans[sp, 1] + 1
+                if e + ln > e1:
+                    return -1
+                for j in range(ln):
+                    if cells[e + j] != c + j or fracs[e + j] < FULL:
+                        return -1
+                spans[sp, 3] = nr
+                found += ln
+                e += ln
+                sp += 1
+                cs = spans[sp, 0] * nx + spans[sp, 1] if sp < sb else -1
+                continue
+            ring_e[nr] = e
+            e_pid[nr] = p
+            nr += 1
+            e += 1
+    nd = 0
+    for sp in range(ns):
+        nd += spans[sp, 2] - spans[sp, 1] + 1
+        if spans[sp, 3] < 0 or (sp > 0 and spans[sp, 3] < spans[sp - 1, 3]):
+            return -1
+    if nd != found:
+        return -1
+    return nr
+
+
+@njit(cache=True, nogil=True)
+def _ring_cells(r0, r1, ring_e, cells, fracs, tau, mode, nx, parity, nya, nxa, kind, rd_t, wr_t,
+                ucell, ustart, e_bp, bcell, interior, wr, kk, status, fl, buf):
+    """Ring cells r0 <= r < r1 (entry ``ring_e[r]``): what :func:`_geo_entries`
+    does for a cell that is not deep interior."""
+    pl = nya * nxa
+    inv_nx = 1.0 / nx
+    for r in range(r0, r1):
+        e = ring_e[r]
+        c = cells[e]
+        fr = fracs[e]
+        y, x = _row_col(c, nx, inv_nx)
+        eps = fr if fr < 1.0 else 1.0
+        b = weight(eps, tau, mode)
+        ucell[r] = c
+        ustart[r + 1] = r + 1
+        bcell[r] = b
+        e_bp[r] = b
+        interior[r] = 0
+        k = kind[y, x]
+        if k == -1:
+            # an ordinary cell: its write slots follow the AA rule (see _cells)
+            status[r] = 0
+            kk[r] = -1
+            base = y * nxa + x
+            if parity == 0:
+                for q in range(9):
+                    buf[r, q] = fl[q * pl + base]
+            else:
+                for q in range(9):
+                    buf[r, q] = fl[OPPOSITE[q] * pl + base - CY[q] * nxa - CX[q]]
+        elif k == -2:
+            status[r] = 2
+            kk[r] = -1
+        else:
+            status[r] = 0
+            kk[r] = k
+            for q in range(9):
+                buf[r, q] = fl[rd_t[parity, k, q]]
+                wr[r, q] = wr_t[parity, k, q]
+
+
+@njit(cache=True, nogil=True)
+def _span_moments(s0, s1, spans, parity, nya, nxa, fl, dmom):
+    """``dmom[k] = (rho, jx, jy)`` of the cells of spans s0 <= s < s1, read row by
+    row (the sums of :func:`_geo_entries` for DEEP_MOMENTS, in its order) from
+    the slots each population is read at by the AA rule: parity 0 (q, x),
+    parity 1 (opposite q, x - c_q); D2Q9 order 1 +x, 2 +y, 3 -x, 4 -y,
+    5 (+1, +1), 6 (-1, +1), 7 (-1, -1), 8 (+1, -1)."""
+    pl = nya * nxa
+    if parity == 0:
+        o1, o2, o3, o4 = pl, 2 * pl, 3 * pl, 4 * pl
+        o5, o6, o7, o8 = 5 * pl, 6 * pl, 7 * pl, 8 * pl
+    else:
+        o1 = 3 * pl - 1
+        o2 = 4 * pl - nxa
+        o3 = pl + 1
+        o4 = 2 * pl + nxa
+        o5 = 7 * pl - nxa - 1
+        o6 = 8 * pl - nxa + 1
+        o7 = 5 * pl + nxa + 1
+        o8 = 6 * pl + nxa - 1
+    for sp in range(s0, s1):
+        b0 = spans[sp, 0] * nxa + spans[sp, 1]
+        k0 = spans[sp, 5] - b0
+        for b in range(b0, b0 + spans[sp, 2] - spans[sp, 1] + 1):
+            f0 = fl[b]
+            f1 = fl[o1 + b]
+            f2 = fl[o2 + b]
+            f3 = fl[o3 + b]
+            f4 = fl[o4 + b]
+            f5 = fl[o5 + b]
+            f6 = fl[o6 + b]
+            f7 = fl[o7 + b]
+            f8 = fl[o8 + b]
+            dmom[k0 + b, 0] = f0 + f1 + f2 + f3 + f4 + f5 + f6 + f7 + f8
+            dmom[k0 + b, 1] = f1 - f3 + f5 - f6 - f7 + f8
+            dmom[k0 + b, 2] = f2 - f4 + f5 + f6 - f7 - f8
+
+
+@njit(cache=True, nogil=True)
+def _spans_prepare(cells, fracs, offsets, ids, nx, ny, px, py, X, Y, R, kind, zh_type, check_zh,
+                   ucell, ustart, e_pid, spans, ring_e, counts):
+    """First, serial part of :func:`geometry_spans`: ``(m, nr, ns)``: the number
+    of entries (or ``-1 - e`` for a Zou-He node), of ring cells (-1: no spans
+    this step, ``e_pid`` refilled for the per-cell path), of spans."""
+    counts[0] = 0
+    counts[1] = 0
+    m = _geo_prepare(cells, offsets, ids, nx, kind, zh_type, check_zh, ucell, ustart, e_pid)
+    if m < 0:
+        return m, -1, 0
+    n = offsets.shape[0] - 1
+    pso = np.empty(n + 1, np.int64)
+    ns = deep_spans(n, ids, X, Y, R, nx, ny, px, py, kind, spans, pso)
+    nr = -1
+    if ns >= 0:
+        nr = _span_filter(cells, fracs, offsets, ids, nx, spans, pso, ns, ring_e, e_pid)
+    if nr < 0:
+        for i in range(n):
+            p = ids[i]
+            for e in range(offsets[i], offsets[i + 1]):
+                e_pid[e] = p
+        return m, -1, 0
+    counts[0] = ns
+    counts[1] = m - nr
+    return m, nr, ns
+
+
+@njit(cache=True, nogil=True)
+def geometry_spans(cells, fracs, offsets, ids, tau, mode, nx, ny, px, py, X, Y, R, parity,
+                   nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid, e_bp,
+                   bcell, interior, wr, kk, status, fl, buf, spans, dmom, ring_e, counts):
+    """:func:`geometry_disjoint` with the deep interior cells taken out of the
+    cell list as row spans (:func:`deep_spans`): the list keeps the other
+    cells (the ring of partial and near-boundary cells, in their list order),
+    each span its rows' moments ``dmom[k] = (rho, jx, jy)`` (the sums of
+    ``DEEP_MOMENTS``) and ``spans[s, 3]``, the number of ring cells before its
+    first cell in the lists (where :func:`_cells` takes it: the entry order, so
+    the force sums are those of the per-cell path to the bit). ``counts`` =
+    (spans, deep cells); (0, 0) where the spans do not apply (see
+    :func:`deep_spans` and :func:`_span_filter`), and then the result is
+    :func:`geometry_disjoint`'s. ``ring_e``: scratch (entries). Returns the
+    number of ring cells, or ``-1 - u`` as geometry_disjoint."""
+    m, nr, ns = _spans_prepare(cells, fracs, offsets, ids, nx, ny, px, py, X, Y, R, kind,
+                               zh_type, check_zh, ucell, ustart, e_pid, spans, ring_e, counts)
+    if m < 0:
+        return m
+    if nr < 0:
+        _geo_entries(0, m, cells, fracs, tau, mode, nx, ny, px, py, X, Y, R, parity, nya, nxa,
+                     kind, rd_t, wr_t, ucell, ustart, e_pid, e_bp, bcell, interior, wr, kk,
+                     status, fl, buf)
+        return m
+    _ring_cells(0, nr, ring_e, cells, fracs, tau, mode, nx, parity, nya, nxa, kind, rd_t, wr_t,
+                ucell, ustart, e_bp, bcell, interior, wr, kk, status, fl, buf)
+    _span_moments(0, ns, spans, parity, nya, nxa, fl, dmom)
+    return nr
+
+
+#: spans per work item of geometry_spans_parallel
+SPAN_CHUNK = 8
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def geometry_spans_parallel(cells, fracs, offsets, ids, tau, mode, nx, ny, px, py, X, Y, R,
+                            parity, nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart,
+                            e_pid, e_bp, bcell, interior, wr, kk, status, fl, buf, spans, dmom,
+                            ring_e, counts):
+    """:func:`geometry_spans` over threads (chunks of ``CHUNK`` ring cells and
+    of ``SPAN_CHUNK`` spans); the same results."""
+    m, nr, ns = _spans_prepare(cells, fracs, offsets, ids, nx, ny, px, py, X, Y, R, kind,
+                               zh_type, check_zh, ucell, ustart, e_pid, spans, ring_e, counts)
+    if m < 0:
+        return m
+    if nr < 0:
+        nch = (m + CHUNK - 1) // CHUNK
+        for ch in prange(nch):
+            _geo_entries(ch * CHUNK, min(m, (ch + 1) * CHUNK), cells, fracs, tau, mode, nx, ny,
+                         px, py, X, Y, R, parity, nya, nxa, kind, rd_t, wr_t, ucell, ustart,
+                         e_pid, e_bp, bcell, interior, wr, kk, status, fl, buf)
+        return m
+    nrc = (nr + CHUNK - 1) // CHUNK
+    nsc = (ns + SPAN_CHUNK - 1) // SPAN_CHUNK
+    for it in prange(nrc + nsc):
+        if it < nrc:
+            _ring_cells(it * CHUNK, min(nr, (it + 1) * CHUNK), ring_e, cells, fracs, tau, mode,
+                        nx, parity, nya, nxa, kind, rd_t, wr_t, ucell, ustart, e_bp, bcell,
+                        interior, wr, kk, status, fl, buf)
+        else:
+            j = it - nrc
+            _span_moments(j * SPAN_CHUNK, min(ns, (j + 1) * SPAN_CHUNK), spans, parity, nya, nxa,
+                          fl, dmom)
+    return nr
 
 
 # ---------------------------------------------------------------------------

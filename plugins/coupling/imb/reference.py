@@ -142,3 +142,14 @@ class ReferenceIMB(ReferenceLBM):
                 self.P["x"] %= self.nx
             if self.periodic[1]:
                 self.P["y"] %= self.ny
+
+
+def deep_cells_reference(x, y, r, nx, ny):
+    """NumPy twin of ``kernels.deep_spans`` for one particle (no wrap): the
+    mask (ny, nx) of the cells whose 3 x 3 block lies inside the disk, the
+    per-cell test of ``kernels.build_cells``:
+    ``(|dx| + 3/2)^2 + (|dy| + 3/2)^2 <= r^2`` for the cell-centre offset."""
+    yy, xx = np.mgrid[0:ny, 0:nx]
+    ax = np.abs(xx + 0.5 - x) + 1.5
+    ay = np.abs(yy + 0.5 - y) + 1.5
+    return ax * ax + ay * ay <= r * r

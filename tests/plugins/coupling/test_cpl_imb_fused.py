@@ -1,7 +1,10 @@
 """The fused geometry of disjoint moving particles (``geometry_disjoint``, its
 parallel twin) and the moments-only deep interior (``DEEP_MOMENTS``) against
 the NumPy reference, on one thread (serial kernels) and on two (parallel
-kernels forced from 0 cells); both give the same figures to the bit."""
+kernels forced from 0 cells); both give the same figures to the bit. The deep
+interior as row spans (``geometry_spans``, the default) against the same
+reference and against the per-cell path (``Imb.use_spans = False``), to the
+bit."""
 import numba
 import numpy as np
 import pytest
@@ -9,6 +12,7 @@ import pytest
 import lbdem
 from lbdem.plugins.coupling.imb import kernels as K
 from lbdem.plugins.coupling.imb import reference as R
+from lbdem.plugins.coupling.imb.component import Imb
 
 from cpl_helpers import coupling_of, disk, natural
 from test_cpl_imb_kernels import _compare
@@ -28,14 +32,85 @@ def _threads(monkeypatch, n):
     monkeypatch.setattr(K, "PARALLEL_MIN_CELLS", 0)
 
 
+#: the first disk crosses the periodic x border: no spans (the per-cell path)
+PARTS_WRAP = [disk(1.5, 9.7, 6.2, "prescribed", v=(0.03, -0.01), omega=0.004),
+              disk(14.5, 8.9, 3.1, "prescribed", v=(0.02, 0.015), omega=-0.003)]
+
+
+@pytest.mark.parametrize("spans", [True, False])
 @pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("walls", [False, True])
 @pytest.mark.parametrize("op", ["nebb", "superposition"])
-def test_fused_disjoint_against_reference(monkeypatch, threads, walls, op):
+def test_fused_disjoint_against_reference(monkeypatch, threads, walls, op, spans):
     _threads(monkeypatch, threads)
+    monkeypatch.setattr(Imb, "use_spans", spans)
     sim, _ = _compare(steps=4, walls=walls, parts=PARTS, solid_operator=op)
     c = coupling_of(sim)
-    assert (c.interior[:c.nu] == K.DEEP_MOMENTS).any()
+    if spans:
+        assert c.nspans > 0 and c.ndeep > 0
+        assert not (c.interior[:c.nu] == K.DEEP_MOMENTS).any()
+    else:
+        assert (c.interior[:c.nu] == K.DEEP_MOMENTS).any()
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("case", ["periodic", "walls", "wrap"])
+def test_spans_and_per_cell_path_agree_to_the_bit(monkeypatch, threads, case):
+    """Row spans and per-cell deep interior: the same populations, forces,
+    torques and body-force weight, to the bit (the force sums are taken in
+    the lists' order by both)."""
+    _threads(monkeypatch, threads)
+    parts = PARTS_WRAP if case == "wrap" else PARTS
+    out = []
+    for spans in (True, False):
+        monkeypatch.setattr(Imb, "use_spans", spans)
+        sim, _ = _compare(steps=4, walls=case == "walls", parts=parts, g=(2e-5, -1e-5))
+        c = coupling_of(sim)
+        if case == "wrap" or not spans:
+            assert c.ndeep == 0
+        else:
+            assert c.ndeep > 0
+        out.append((natural(sim).copy(), c.force.copy(), c.torque.copy(),
+                    c.body_force_on_fluid(), c.describe()["cells_coupled"]))
+    for a, b in zip(*out):
+        assert np.array_equal(a, b)
+
+
+def test_deep_spans_against_numpy():
+    """``deep_spans`` against the dense per-cell test (NumPy twin), and its
+    refusals: a span cell outside the domain or not an ordinary cell."""
+    rng = np.random.default_rng(7)
+    nx, ny = 61, 47
+    kind = np.full((ny, nx), -1, np.int64)
+    kind[0, :] = kind[-1, :] = kind[:, 0] = kind[:, -1] = 0
+    for _ in range(40):
+        r = rng.uniform(1.0, 14.0)
+        x = rng.uniform(r + 1.0, nx - r - 1.0)
+        y = rng.uniform(r + 1.0, ny - r - 1.0)
+        spans = np.full((400, K.SPAN_COLUMNS), -7, np.int64)
+        pso = np.empty(2, np.int64)
+        ns = K.deep_spans(1, np.array([0]), np.array([x]), np.array([y]), np.array([r]), nx,
+                          ny, False, False, kind, spans, pso)
+        mask = np.zeros((ny, nx), bool)
+        k = 0
+        for s in range(ns):
+            yy, x0, x1, _, p, k0 = spans[s]
+            assert p == 0 and k0 == k and x0 <= x1
+            mask[yy, x0:x1 + 1] = True
+            k += x1 - x0 + 1
+        assert np.array_equal(mask, R.deep_cells_reference(x, y, r, nx, ny))
+        assert list(pso) == [0, ns]
+    # a deep cell on a non-ordinary cell, or a span beyond the domain: refused
+    X, Y, Rr = np.array([20.3]), np.array([20.6]), np.array([9.0])
+    args = (1, np.array([0]), X, Y, Rr, nx, ny, False, False)
+    spans = np.empty((400, K.SPAN_COLUMNS), np.int64)
+    pso = np.empty(2, np.int64)
+    assert K.deep_spans(*args, kind, spans, pso) > 0
+    k2 = kind.copy()
+    k2[20, 20] = 3
+    assert K.deep_spans(*args, k2, spans, pso) == -1
+    assert K.deep_spans(1, np.array([0]), np.array([3.0]), Y, Rr, nx, ny, False, False, kind,
+                        spans, pso) == -1
 
 
 def test_fused_disjoint_trt_forcing(monkeypatch):
