@@ -24,6 +24,7 @@ import numpy as np
 
 from lbdem.plugins.fluid.lbm_d2q9 import slots as S
 from lbdem.plugins.solid_fraction.common import SolidFractionStrategy
+from lbdem.plugins.solid_fraction.sector_triangle.component import SectorTriangle
 
 _EMPTY_F = np.empty(0, np.float64)
 _EMPTY_2D = np.empty((0, 0), np.float64)
@@ -86,12 +87,17 @@ class Imb(CouplingBase):
         self.nspans = 0
         self.ndeep = 0
         self._m = 0
-        self._counts = np.zeros(2, np.int64)
+        self._counts = np.zeros(3, np.int64)
         #: parallel kernels only with more than one numba thread (the count is
         #: set before the components' set-up; numba.get_num_threads() costs
         #: about 10 us right after the fluid sweep)
         self._threaded = numba.get_num_threads() > 1
         self._FT = None
+        #: the whole geometry phase in one kernel call (geometry_step): the fused
+        #: path on one thread with the built-in sector_triangle strategy
+        self._one_call = bool(self._fusable and self.use_spans and not self._threaded
+                              and type(self.sf)._kernel is SectorTriangle._kernel)
+        self._sargs = None
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
 
@@ -119,6 +125,7 @@ class Imb(CouplingBase):
         self._slot_cache = {}
         self._pargs = None
         self._gargs = None
+        self._sargs = None
 
     # -- geometry ---------------------------------------------------------------
     def _lists(self, X, Y, R):
@@ -203,6 +210,45 @@ class Imb(CouplingBase):
                  else K.geometry_disjoint)
             nu = g(self._cb, self._fb, off, *a[0], parity, *a[1])
             self.nspans = self.ndeep = 0
+        if nu < 0:
+            self.nu = 0
+            self.nspans = self.ndeep = 0
+            self._zou_he(-1 - nu)
+        self.nu = nu
+        if self._slot_cache:
+            self._slot_cache = {}
+
+    def _geometry_step(self, pa, parity) -> None:
+        """``self._one_call``: lattice state, lists, spans, slots and gather in
+        one kernel call (K.geometry_step); boxes that are not disjoint go
+        through :meth:`update_geometry`."""
+        a = self._sargs
+        if a is None:
+            st, u = self.st, self.units
+            a = self._sargs = (
+                (1.0 / u.dx, u.dt / u.dx, u.dt, self._lpbuf, self.moving_ids, self.tau,
+                 self.wmode, self.nx, self.ny, self.periodic[0], self.periodic[1]),
+                (st.nya, st.nxa, st.kind, st.rd, st.wr, st.zh_type, self.has_open_faces,
+                 self.ucell, self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior,
+                 self.wr, self.kk, self.status, self.fluid.f.reshape(-1), self.buf, self.spans,
+                 self.dmom, self.ring_e, self._counts))
+        nu = K.geometry_step(pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, *a[0], parity,
+                             *a[1], self._cb, self._fb)
+        cnt = self._counts
+        if nu == K.GEO_GROW:
+            need = int(cnt[2])
+            self._alloc(need)
+            if self._cb.shape[0] < need:
+                self._cb = np.empty(need + need // 4 + 16, np.int64)
+            if self._fb.shape[0] < need:
+                self._fb = np.empty(need + need // 4 + 16, np.float64)
+            return self._geometry_step(pa, parity)
+        if nu == K.GEO_NOT_DISJOINT:
+            lp = self._lpbuf
+            return self.update_geometry(lp[0], lp[1], lp[5], parity=parity)
+        self._m = int(cnt[2])
+        self.nspans = int(cnt[0])
+        self.ndeep = int(cnt[1])
         if nu < 0:
             self.nu = 0
             self.nspans = self.ndeep = 0
@@ -297,15 +343,16 @@ class Imb(CouplingBase):
             # lattice state and the disjoint test in one call (the arithmetic of
             # lattice_particles)
             pa, u = self.p, self.units
-            lp = self._lpbuf
-            disjoint = K.lattice_state(pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx,
-                                       u.dt / u.dx, u.dt, lp, self.nx, self.ny,
-                                       self.periodic[0], self.periodic[1])
-            self._lp = lp
+            lp = self._lp = self._lpbuf
+            disjoint = self._one_call or K.lattice_state(
+                pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, lp,
+                self.nx, self.ny, self.periodic[0], self.periodic[1])
             # the post-pass's force and torque arrays, allocated here: a NumPy
             # call right after the fluid sweep costs microseconds
             self._FT = (np.zeros((self.n, 2)), np.zeros(self.n))
-            if disjoint:
+            if self._one_call:
+                self._geometry_step(pa, p)
+            elif disjoint:
                 self._geometry_disjoint(lp[0], lp[1], lp[5], p)
             else:
                 self.update_geometry(lp[0], lp[1], lp[5], parity=p)

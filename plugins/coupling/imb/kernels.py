@@ -63,6 +63,8 @@ from numba import njit, prange
 
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
+from lbdem.plugins.solid_fraction import common as _sf_common
+from lbdem.plugins.solid_fraction.sector_triangle import kernels as _sector_triangle
 from lbdem.state.lattice import CX, CY, OPPOSITE, W
 
 OP_NEBB, OP_SUPERPOSITION, OP_EQUILIBRIUM_SWAP = 0, 1, 2
@@ -1199,6 +1201,50 @@ def geometry_spans_parallel(cells, fracs, offsets, ids, tau, mode, nx, ny, px, p
             _span_moments(j * SPAN_CHUNK, min(ns, (j + 1) * SPAN_CHUNK), spans, parity, nya, nxa,
                           fl, dmom)
     return nr
+
+
+#: :func:`geometry_step`: the boxes are not disjoint (nothing done but the lattice state)
+GEO_NOT_DISJOINT = -(1 << 62)
+#: :func:`geometry_step`: buffers too small (``counts[2]`` entries needed), nothing done
+GEO_GROW = -(1 << 61)
+
+
+@njit(cache=True, nogil=True)
+def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode, nx, ny, px, py,
+                  parity, nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid,
+                  e_bp, bcell, interior, wr, kk, status, fl, buf, spans, dmom, ring_e, counts,
+                  cells_buf, fracs_buf):
+    """The whole geometry phase of moving particles with the ``sector_triangle``
+    solid fraction in one call: :func:`lattice_state` into ``lp``; when the
+    boxes are disjoint, the strategy's cell lists (``cell_lists`` into
+    ``cells_buf``, ``fracs_buf``, exactly what the component's strategy call
+    computes) and :func:`geometry_spans` (``ids`` every particle). Returns its
+    result, or GEO_NOT_DISJOINT, or GEO_GROW (``counts[2]``: the entries the
+    buffers must hold). ``counts[2]``: the number of list entries."""
+    counts[0] = 0
+    counts[1] = 0
+    counts[2] = 0
+    if not lattice_state(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, nx, ny, px, py):
+        return GEO_NOT_DISJOINT
+    X = lp[0]
+    Y = lp[1]
+    R = lp[5]
+    need = 0
+    for p in range(X.shape[0]):
+        i0, j0, w, h = _sf_common.bbox(X[p], Y[p], R[p])
+        need += (_sf_common._span_in_domain(i0, w, nx, px)
+                 * _sf_common._span_in_domain(j0, h, ny, py))
+    if (need > cells_buf.shape[0] or need > fracs_buf.shape[0] or need > ucell.shape[0]
+            or need + 1 > ustart.shape[0]):
+        counts[2] = need
+        return GEO_GROW
+    off, cells, fracs = _sector_triangle.cell_lists(X, Y, R, nx, ny, px, py, np.empty(0),
+                                                    cells_buf, fracs_buf)
+    counts[2] = off[off.shape[0] - 1]
+    return geometry_spans(cells, fracs, off, ids, tau, mode, nx, ny, px, py, X, Y, R, parity,
+                          nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid,
+                          e_bp, bcell, interior, wr, kk, status, fl, buf, spans, dmom, ring_e,
+                          counts)
 
 
 # ---------------------------------------------------------------------------

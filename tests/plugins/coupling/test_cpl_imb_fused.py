@@ -76,6 +76,18 @@ def test_spans_and_per_cell_path_agree_to_the_bit(monkeypatch, threads, case):
         assert np.array_equal(a, b)
 
 
+def test_one_call_geometry_with_overlapping_boxes(monkeypatch):
+    """Two moving disks whose boxes overlap: the one-call geometry
+    (geometry_step) hands over to the grouping path; against the reference."""
+    _threads(monkeypatch, 1)
+    parts = [disk(8.3, 9.7, 5.2, "prescribed", v=(0.03, -0.01), omega=0.004),
+             disk(16.5, 8.9, 3.1, "prescribed", v=(0.02, 0.015), omega=-0.003)]
+    sim, _ = _compare(steps=3, walls=True, parts=parts)
+    c = coupling_of(sim)
+    assert c._one_call and c.ndeep == 0
+    assert (np.diff(c.ustart[:c.nu + 1]) > 1).any()     # shared cells: grouped
+
+
 def test_deep_spans_against_numpy():
     """``deep_spans`` against the dense per-cell test (NumPy twin), and its
     refusals: a span cell outside the domain or not an ordinary cell."""
@@ -152,6 +164,13 @@ def test_bookkeeping_kernels_against_numpy():
         assert np.array_equal(a, b)
     K.publish_si(F, T, 1.7, 2.3, hfx, hfy, ht, np.empty(0))   # no history: SI only
     assert np.array_equal(ht, T * 2.3)
+    # the post kernels' publish (history row krow of a 2D history, none for -1)
+    hist = np.zeros((4, 3 * n))
+    K._publish(F, T, 1.7, 2.3, hfx, hfy, ht, hist, 2)
+    for a, b in zip((hfx, hfy, ht, hist[2]), R.publish_si_reference(F, T, 1.7, 2.3)):
+        assert np.array_equal(a, b)
+    assert not hist[[0, 1, 3]].any()
+    K._publish(F, T, 1.7, 2.3, hfx, hfy, ht, np.empty((0, 0)), -1)
     a = [v.copy() for v in (x, y, r)]
     b = [v.copy() for v in (x, y, r)]
     common.drift(*a, vx, vy, om, dt)
