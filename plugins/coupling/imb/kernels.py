@@ -304,7 +304,12 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 fl[o6 + x] = sc - r2 * cc
                 fl[o7 + x] = sd + r2 * cd
                 fl[o8 + x] = sd - r2 * cd
-            if fmode != FORCE_PAPER:
+            if fmode != FORCE_PAPER and direct:
+                # the running sums in registers: the same additions in the same
+                # order as F[p] += ... per cell
+                sfx = F[p, 0]
+                sfy = F[p, 1]
+                stq = T[p]
                 for x in range(x0, x1 + 1):
                     rho = dmom[k0 + x, 0]
                     dx = x + 0.5 - Xp
@@ -313,14 +318,24 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                     vs = Vp + Op * dx
                     fpx = dmom[k0 + x, 1] - rho * usr
                     fpy = dmom[k0 + x, 2] - rho * vs
-                    if direct:
-                        F[p, 0] += fpx
-                        F[p, 1] += fpy
-                        T[p] += dx * fpy - dy * fpx
-                    else:
-                        fd[k0 + x, 0] = fpx
-                        fd[k0 + x, 1] = fpy
-                        fd[k0 + x, 2] = dx * fpy - dy * fpx
+                    sfx += fpx
+                    sfy += fpy
+                    stq += dx * fpy - dy * fpx
+                F[p, 0] = sfx
+                F[p, 1] = sfy
+                T[p] = stq
+            elif fmode != FORCE_PAPER:
+                for x in range(x0, x1 + 1):
+                    rho = dmom[k0 + x, 0]
+                    dx = x + 0.5 - Xp
+                    if px:
+                        dx -= nx * math.floor(dx / nx + 0.5)
+                    vs = Vp + Op * dx
+                    fpx = dmom[k0 + x, 1] - rho * usr
+                    fpy = dmom[k0 + x, 2] - rho * vs
+                    fd[k0 + x, 0] = fpx
+                    fd[k0 + x, 1] = fpy
+                    fd[k0 + x, 2] = dx * fpy - dy * fpx
             else:
                 for x in range(x0, x1 + 1):
                     if direct:
