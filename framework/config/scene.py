@@ -70,6 +70,16 @@ class VelocityBC(_Strict):
     profile: Literal["uniform", "parabolic"] = Field(
         "uniform", description="uniform, or a parabola vanishing at the two ends of the face "
         "(plane Poiseuille inflow) with the given peak velocity")
+    scheme: Literal["zou_he", "regularized"] = Field(
+        "zou_he", description="zou_he: Zou & He 1997 (paper eqs 9-11); regularized: the same "
+        "reconstruction, then every population of the node replaced by its equilibrium plus "
+        "the first-order non-equilibrium of its stress (Latt et al. 2008), which stays stable "
+        "with BGK down to tau = 0.52 where Zou-He goes unstable at tau <= 0.55")
+    ramp: float = Field(
+        0.0, ge=0.0, description="start-up time T in s: the prescribed velocity rises from 0 "
+        "as (1 - cos(pi t / T)) / 2 and holds from t = T on; 0 = the full velocity from the "
+        "first step (an impulsive start sends a pressure wave of about rho U / c_s through "
+        "the domain, which at tau near 1/2 can drive a BGK run unstable)")
 
 
 class PressureBC(_Strict):
@@ -256,21 +266,30 @@ def _clean_loc(loc: tuple, data: Any, err_type: str = "") -> tuple:
 
     Unions add branch tags ('AxisBC', 'wall', "literal['periodic']") to the
     location; keep only the parts that index into the data, plus a final key
-    that is missing from it.
+    that is missing from it. A tag can also be a key of the data (the tag
+    'velocity' of a velocity boundary, whose data has a 'velocity' key): each
+    part is taken or skipped, whichever indexes more of the rest of the location
+    (on a tie, the one that reaches further along it).
     """
-    out: list = []
-    cur = data
-    for i, part in enumerate(loc):
-        if isinstance(cur, dict) and part in cur:
-            out.append(part)
-            cur = cur[part]
-        elif isinstance(cur, list) and isinstance(part, int) and 0 <= part < len(cur):
-            out.append(part)
-            cur = cur[part]
+    def walk(i: int, cur: Any) -> tuple[tuple, int]:
+        """(parts of loc[i:] that index the data, the position in loc of the last one)."""
+        if i == len(loc):
+            return (), -1
+        part = loc[i]
+        taken = None
+        if ((isinstance(cur, dict) and part in cur) or
+                (isinstance(cur, list) and isinstance(part, int) and 0 <= part < len(cur))):
+            rest, last = walk(i + 1, cur[part])
+            taken = ((part,) + rest, max(last, i))
         elif (i == len(loc) - 1 and err_type == "missing" and isinstance(part, str)
               and isinstance(cur, dict)):
-            out.append(part)  # a missing key
-    return tuple(out)
+            return (part,), i  # a missing key
+        skipped = walk(i + 1, cur)
+        if taken is None or (len(skipped[0]), skipped[1]) > (len(taken[0]), taken[1]):
+            return skipped
+        return taken
+
+    return walk(0, data)[0]
 
 
 def _raise_validation(exc: ValidationError, source: str, lines: dict, prefix: tuple = (),

@@ -48,6 +48,7 @@ class LbmD2Q9(Component):
                            for a in sim.scene.skeleton.body_force.fluid)
         self.faces = self._lattice_faces(sim)
         self._build(sim)
+        self._ramps = self._velocity_ramps(sim)
         rho0, ux0, uy0 = self._initial_fields(sim)
         self.initialise(rho0, ux0, uy0)
         self.mass0 = self.total_mass()
@@ -78,10 +79,35 @@ class LbmD2Q9(Component):
                     shape = 4.0 * s * (1.0 - s)
                 else:
                     shape = np.ones(n)
-                out[face] = ("velocity", ux * shape, uy * shape)
+                out[face] = ("velocity", ux * shape, uy * shape, bc.scheme)
             else:
                 out[face] = ("pressure", float(units.pressure_to_lattice_density(bc.pressure)))
         return out
+
+    def _velocity_ramps(self, sim) -> list:
+        """(Zou-He node indices, full ux, full uy, ramp length in steps) of every velocity
+        face with a ``ramp``; the ramp's first value is set here (the velocity of step 1)."""
+        ramps = []
+        bcs = sim.scene.skeleton.boundaries
+        for face in FACES:
+            bc = bcs.face(face)
+            if bc == "periodic" or bc.type != "velocity" or bc.ramp <= 0.0:
+                continue
+            ks = self.tables.face_nodes(face)
+            n_steps = bc.ramp / sim.units.dt
+            ramps.append((ks, self.tables.zh_val[ks, 0].copy(),
+                          self.tables.zh_val[ks, 1].copy(), n_steps))
+        self._apply_ramps(ramps, 0)
+        return ramps
+
+    def _apply_ramps(self, ramps, step: int) -> None:
+        """Velocity of the Zou-He nodes for the step from ``step`` to ``step + 1``:
+        the full value times ``(1 - cos(pi t / T)) / 2`` at t = step + 1, capped at 1."""
+        for ks, ux, uy, n_steps in ramps:
+            s = 1.0 if step + 1 >= n_steps else 0.5 * (1.0 - math.cos(math.pi * (step + 1)
+                                                                     / n_steps))
+            self.tables.zh_val[ks, 0] = s * ux
+            self.tables.zh_val[ks, 1] = s * uy
 
     def _initial_fields(self, sim):
         init = self.config.initial
@@ -134,6 +160,10 @@ class LbmD2Q9(Component):
         self._macro_step = -1
 
     def run(self, sim) -> None:
+        if self._ramps:
+            self._apply_ramps(self._ramps, sim.step_count)
+            if sim.step_count + 1 >= max(r[3] for r in self._ramps):
+                self._ramps = []   # at full velocity from here on: nothing more to do
         self.parity = kernels.step(self.kernels, self.f, self.parity, self.tables, self.par,
                                    self.force_field)
 

@@ -15,6 +15,8 @@ Boundary description
 * ``("velocity", ux, uy)`` -- Zou-He velocity node row/column (paper eqs 9-11,
   all four faces); ux, uy scalars or arrays of one value per face node
   (index along the face: y for west/east, x for south/north);
+  ``("velocity", ux, uy, "regularized")``: the same nodes, regularized after the
+  Zou-He reconstruction (Latt et al. 2008, see ``kernels._zou_he``);
 * ``("pressure", rho)`` or ``("pressure", rho, ut)`` -- Zou-He density node,
   rho (and the tangential velocity ut, default 0) scalar or per node.
 
@@ -49,6 +51,7 @@ FACE_NAMES = ("west", "east", "south", "north")
 _ALIASES = {"w": "west", "e": "east", "s": "south", "n": "north",
             "west": "west", "east": "east", "south": "south", "north": "north"}
 OPEN_KINDS = ("velocity", "pressure")
+VELOCITY_SCHEMES = ("zou_he", "regularized")
 
 
 # ---------------------------------------------------------------------------
@@ -88,6 +91,7 @@ class Face:
     ux: np.ndarray = None
     uy: np.ndarray = None
     rho: np.ndarray = None
+    regularized: bool = False       # velocity faces: the regularized scheme (Latt 2008)
 
 
 def _per_node(v, n, what):
@@ -116,7 +120,7 @@ def normalise_faces(faces, nx, ny):
             if kind == "wall":
                 spec = ("wall", *spec.get("velocity", (0.0, 0.0)))
             elif kind == "velocity":
-                spec = ("velocity", *spec["velocity"])
+                spec = ("velocity", *spec["velocity"], spec.get("scheme", "zou_he"))
             elif kind == "pressure":
                 spec = ("pressure", spec["rho"], spec.get("tangential_velocity", 0.0))
             else:
@@ -128,10 +132,15 @@ def normalise_faces(faces, nx, ny):
             ux, uy = (spec[1], spec[2]) if len(spec) >= 3 else (0.0, 0.0)
             out[name] = Face("wall", ux=np.array(float(ux)), uy=np.array(float(uy)))
         elif kind == "velocity":
-            if len(spec) != 3:
-                raise ValueError(f"{name}: velocity face needs ('velocity', ux, uy)")
+            if len(spec) not in (3, 4):
+                raise ValueError(f"{name}: velocity face needs ('velocity', ux, uy[, scheme])")
+            scheme = spec[3] if len(spec) == 4 else "zou_he"
+            if scheme not in VELOCITY_SCHEMES:
+                raise ValueError(f"{name}: unknown velocity scheme {scheme!r}; "
+                                 f"use one of {VELOCITY_SCHEMES}")
             out[name] = Face("velocity", ux=_per_node(spec[1], n, name),
-                             uy=_per_node(spec[2], n, name), rho=np.ones(n))
+                             uy=_per_node(spec[2], n, name), rho=np.ones(n),
+                             regularized=scheme == "regularized")
         elif kind == "pressure":
             if len(spec) not in (2, 3):
                 raise ValueError(f"{name}: pressure face needs ('pressure', rho[, ut])")
@@ -300,7 +309,8 @@ def build_tables(nx, ny, faces, solid_mask=None, shape=None, dtype=np.float64):
                 "south": solid[:2, :], "north": solid[-2:, :]}[name]
         if near.any():
             raise ValueError(f"solid nodes touch the open face {name}")
-        zh_t[sl] = K.ZH_VELOCITY if fc.kind == "velocity" else K.ZH_PRESSURE
+        zh_t[sl] = (K.ZH_PRESSURE if fc.kind == "pressure" else
+                    K.ZH_VELOCITY_REG if fc.regularized else K.ZH_VELOCITY)
         zh_f[sl] = fi
         zh_v[sl + (0,)] = fc.ux
         zh_v[sl + (1,)] = fc.uy

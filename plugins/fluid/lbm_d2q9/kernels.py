@@ -87,7 +87,7 @@ N_PAR = 16
 SPECIAL_CHUNK = 64
 
 #: Zou-He node types in ``zh_type``
-ZH_NONE, ZH_VELOCITY, ZH_PRESSURE = 0, 1, 2
+ZH_NONE, ZH_VELOCITY, ZH_PRESSURE, ZH_VELOCITY_REG = 0, 1, 2, 3
 #: faces, in ``zh_face``
 FACE_W, FACE_E, FACE_S, FACE_N = 0, 1, 2, 3
 #: inward normal of each face
@@ -379,6 +379,17 @@ def _zou_he(buf, rdk, ztype, face, val, fx, fy, shift):
     with ``T = sum_{c.n=0} (c.t) f``.  Fewer unknowns (a corner node whose
     links across the adjacent wall are bounced back): the diagonal unknown
     follows from the tangential momentum, the axis unknown from the normal one.
+
+    ``ZH_VELOCITY_REG`` (regularized velocity node, Latt, Chopard, Malaspinas,
+    Deville & Michler 2008, Phys. Rev. E 77, 056703, their "regularized" scheme):
+    after that reconstruction every population of the node is replaced by
+    ``f^eq_q(rho, u) + (w_q / (2 c_s^4)) Q_q : Pi^neq``, ``Q_q = c_q c_q - c_s^2 I``,
+    ``Pi^neq = sum_q c_q c_q (f_q - f^eq_q)``: the same density, momentum and
+    stress, without the node's higher-order (ghost) non-equilibrium. With BGK the
+    plain Zou-He node is unstable at tau <= 0.55 (measured: round-off grows
+    100-fold per 200 steps along a walled inlet at rest), the regularized one
+    stays at round-off down to tau = 0.52. (With a body force, Pi^neq keeps the
+    force's O(F u) part; it is not subtracted.)
     """
     nnx = FACE_NORMAL_IN[face, 0]
     nny = FACE_NORMAL_IN[face, 1]
@@ -404,7 +415,7 @@ def _zou_he(buf, rdk, ztype, face, val, fx, fy, shift):
         elif cn < 0:
             kneg += v
     fn = fx * nnx + fy * nny
-    if ztype == ZH_VELOCITY:
+    if ztype == ZH_VELOCITY or ztype == ZH_VELOCITY_REG:
         ux = np.float64(val[0])
         uy = np.float64(val[1])
         un = ux * nnx + uy * nny
@@ -437,6 +448,27 @@ def _zou_he(buf, rdk, ztype, face, val, fx, fy, shift):
                     fd = (jt - (jkx * tx + jky * ty)) / ct
                     buf[q] = fd
         buf[qa] = jn - (jkx * nnx + jky * nny) - fd
+    if ztype == ZH_VELOCITY_REG:
+        # regularized (Latt et al. 2008): every population from f^eq(rho, u) plus the
+        # first-order non-equilibrium of the node's Pi^neq (u: the prescribed velocity,
+        # which is also the Guo-shifted velocity of the reconstructed node)
+        usq = ux * ux + uy * uy
+        pxx = 0.0
+        pxy = 0.0
+        pyy = 0.0
+        for q in range(9):
+            cu = CX[q] * ux + CY[q] * uy
+            feq = W[q] * rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq)
+            d = np.float64(buf[q]) - feq
+            pxx += CX[q] * CX[q] * d
+            pxy += CX[q] * CY[q] * d
+            pyy += CY[q] * CY[q] * d
+        for q in range(9):
+            cu = CX[q] * ux + CY[q] * uy
+            feq = W[q] * rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq)
+            buf[q] = feq + 4.5 * W[q] * ((CX[q] * CX[q] - 1.0 / 3.0) * pxx
+                                         + 2.0 * CX[q] * CY[q] * pxy
+                                         + (CY[q] * CY[q] - 1.0 / 3.0) * pyy)
 
 
 @njit(inline='always')

@@ -42,6 +42,11 @@ def characteristic_velocity(sk, cfg) -> tuple[float, str]:
     return max(candidates, default=(0.0, "fluid at rest"))
 
 
+#: largest tau at which a BGK run with a Zou-He velocity face was measured unstable
+#: (walled 100 x 66 and 100 x 131 channels at rest: 0.55 diverges, 0.56 stays at round-off)
+ZOU_HE_BGK_TAU_MIN = 0.555
+
+
 def derive_lattice(scene, cfg):
     """Units, lattice values (tau, nu, Mach, Re, dx, dt) and warnings; refuses unstable ones."""
     from lbdem.simulation import LatticePlan
@@ -86,6 +91,23 @@ def derive_lattice(scene, cfg):
     if tau < 0.55 and cfg.collision == "bgk":
         warnings.append(f"tau = {tau:.4g} is close to 1/2: BGK may go unstable at high "
                         "Reynolds number; consider collision: trt")
+    if cfg.collision == "bgk" and tau <= ZOU_HE_BGK_TAU_MIN:
+        for axis in ("x", "y"):
+            bcs = getattr(sk.boundaries, axis)
+            if bcs == "periodic":
+                continue
+            for side in ("low", "high"):
+                bc = getattr(bcs, side)
+                if getattr(bc, "type", None) == "velocity" and bc.scheme == "zou_he":
+                    line = lines.get(("boundaries", axis, side)) or lines.get(
+                        ("boundaries", axis))
+                    where = f"{src}:{line}" if line else f"{src}"
+                    warnings.append(
+                        f"{where}: boundaries.{axis}.{side}: a Zou-He velocity face with "
+                        f"BGK at tau = {tau:.4g} is unstable (measured at tau <= 0.55: round-off "
+                        "grows about 100-fold per 200 steps along a walled inlet, even at rest). "
+                        "Fix: scheme: regularized on this face (stable down to tau = 0.52), "
+                        "collision: trt, or tau >= 0.56")
     length = cfg.length_scale or _wall_distance(sk) or sk.domain.size[1]
     nu_lb = (tau - 0.5) / 3.0
     values = {

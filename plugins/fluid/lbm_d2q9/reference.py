@@ -5,7 +5,8 @@ per step, written the textbook way:
 
 1. Zou-He at open-face nodes (west-face formulas of Zou & He 1997 / paper
    eqs 9-11, applied on the other faces by permuting the directions into the
-   west frame; corner nodes by the moment closure, see geometry.py),
+   west frame; corner nodes by the moment closure, see geometry.py), then, on
+   regularized velocity faces, f^eq + the Pi^neq part (Latt et al. 2008),
 2. collision (BGK paper eqs 6-7, or TRT; forcing none / paper eq 13 / Guo 2002),
 3. streaming with ``np.roll`` (periodic),
 4. boundaries: halfway bounce-back (paper eq 8) with the moving-wall term
@@ -173,6 +174,19 @@ class ReferenceLBM:
             G[perm[1], ys, xs] = new1
             G[perm[5], ys, xs] = new5
             G[perm[8], ys, xs] = new8
+            if fc.kind == "velocity" and fc.regularized:
+                # Latt et al. (2008): f^eq(rho, u) + w/(2 cs^4) Q : Pi^neq, lab frame
+                g = G[:, ys, xs].astype(np.float64)
+                r = g.sum(axis=0)
+                feq = equilibrium(r, fc.ux, fc.uy)
+                d = g - feq
+                pxx = sum(CX[q] * CX[q] * d[q] for q in range(9))
+                pxy = sum(CX[q] * CY[q] * d[q] for q in range(9))
+                pyy = sum(CY[q] * CY[q] * d[q] for q in range(9))
+                for q in range(9):
+                    G[q, ys, xs] = feq[q] + 4.5 * W[q] * (
+                        (CX[q] * CX[q] - 1.0 / 3.0) * pxx + 2.0 * CX[q] * CY[q] * pxy
+                        + (CY[q] * CY[q] - 1.0 / 3.0) * pyy)
 
     # -- collision ------------------------------------------------------------
     def _collide(self, G):
