@@ -223,12 +223,13 @@ def turek(quick=False):
     """Channel H = 4.1 D, cylinder at (2 D, 2 D), parabolic inflow, U_mean = 2/3 U_max,
     Re = U_mean D / nu = 20; C_D = 2 F / (rho U_mean^2 D), reference 5.57-5.59."""
     out = {}
-    Ds = (10, 20) if quick else (10, 20, 40)
+    Ds = (8, 16) if quick else (8, 16, 32)
     for name, (model, opts) in MODELS.items():
         res = []
         for D in Ds:
-            # configs/cylinder_drag.yaml reshaped (lbdem.accuracy.drag_scene): U_max = 0.05
-            # (lattice Mach 0.087), tau = 3 U_mean D / 20 + 1/2
+            # configs/cylinder_drag.yaml reshaped (lbdem.accuracy.drag_scene): tau = 0.55 at
+            # every D (diffusive scaling: U_max = 1.5 Re nu / D, Mach 0.108 at D = 8, falling
+            # as 1/D), nested grids (the centre on a cell corner at each D)
             cd, steps = drag_coefficient(D, model, opts, "trt", tol=1e-8, chunk=1000)
             res.append(cd)
             print(f"  turek {name} D={D}: C_D = {res[-1]:.4f} ({steps} steps)", flush=True)

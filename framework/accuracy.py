@@ -7,7 +7,11 @@ do not use one: "-") x collision operator (bgk, trt):
 * ``drag``: a fixed cylinder in a channel, configs/cylinder_drag.yaml reshaped
   to the Schaefer & Turek (1996) benchmark 2D-1 (channel 22 D x 4.1 D, cylinder
   at (2 D, 2 D), parabolic inflow, pressure outlet, Re = U_mean D / nu = 20,
-  lattice U_max = 0.05 at every size, i.e. acoustic scaling). The quantity is
+  tau = 0.57 at every size, i.e. diffusive scaling: the lattice Mach number falls
+  as 1/D, 0.15 at D = 8; nested resolutions, D = 8, 16, 32, the cylinder centre
+  on a cell corner at each and every coarse cell a 2 x 2 block of fine ones; the
+  sizes 8, 12, 16 gave a non-monotone C_D, imb/TRT +0.94, +1.30, +0.49 %, as the
+  circle's place relative to the cell centres changes). The quantity is
   the drag coefficient C_D = 2 F / (rho U_mean^2 D) of the steady flow; the
   reference C_D = 5.58, the middle of the 5.57-5.59 bounds of Schaefer & Turek
   (1996), as in docs/validation.md ("Drag: Schaefer & Turek"). The scene as
@@ -217,19 +221,38 @@ TUREK_SOURCE = "Schaefer & Turek 1996, benchmark 2D-1 (C_D 5.57-5.59)"
 DRAG_D = 1.2e-3            # m, the scene's cylinder diameter
 DRAG_NU = 1.0e-6           # m^2/s, the scene's water
 DRAG_RE = 20.0
-DRAG_UMAX_LATTICE = 0.05   # lattice Mach 0.087 at every size
+#: lattice relaxation time of the drag runs: diffusive scaling (tau fixed, so the lattice
+#: U_max = 1.5 Re nu / D falls as 1/D and the Mach number with it: 0.15, 0.076, 0.038 at
+#: D = 8, 16, 32). At a fixed lattice speed (acoustic scaling, U_max = 0.05 at every D, as
+#: before) the compressibility error stays: measured with imb/TRT at D = 10 and 20, C_D
+#: falls by 0.68 % and 0.71 % when U_max goes from 0.05 to 0.025 (docs/validation.md).
+#: Not lower: with BGK the Zou-He velocity inlet is unstable at tau <= 0.55 (measured, fluid
+#: at rest in a walled channel: round-off grows 100-fold per 200 steps along the inlet;
+#: tau 0.56 and above stays at round-off; the D = 32 BGK runs at tau 0.55 diverged).
+DRAG_TAU = 0.57
+#: the quick (test) drag runs: TRT only, at D = 4 and 8, where tau 0.57 would put the
+#: lattice Mach number at D = 4 at 0.30
+QUICK_DRAG_TAU = 0.55
+
+
+def drag_umax_lattice(cells_per_diameter: int, tau: float = DRAG_TAU) -> float:
+    """Lattice U_max of the drag case at ``tau``: ``1.5 Re nu / D``, ``nu = (tau - 1/2) / 3``."""
+    return 1.5 * DRAG_RE * (tau - 0.5) / 3.0 / cells_per_diameter
 
 
 def drag_scene(cells_per_diameter: int, coupling: str = "imb", opts=None,
-               collision: str = "trt", solid_fraction=None, extra=()):
+               collision: str = "trt", solid_fraction=None, extra=(), umax_lattice=None,
+               tau: float = DRAG_TAU):
     """configs/cylinder_drag.yaml reshaped to Schaefer & Turek 2D-1 at ``cells_per_diameter``
-    cells per diameter (in SI: the scene's D = 1.2 mm and water; U_max = 1.5 Re nu / D;
-    dt chosen so that U_max is 0.05 dx/dt)."""
+    cells per diameter (in SI: the scene's D = 1.2 mm and water; U_max = 1.5 Re nu / D).
+    dt is chosen so that the lattice U_max is :func:`drag_umax_lattice` (``tau`` fixed:
+    diffusive scaling), or ``umax_lattice`` where given (acoustic scaling)."""
     nd = int(cells_per_diameter)
     dx = DRAG_D / nd
     nx, ny = 22 * nd, int(round(4.1 * nd))
     umax = 1.5 * DRAG_RE * DRAG_NU / DRAG_D
-    dt = DRAG_UMAX_LATTICE * dx / umax
+    ul = drag_umax_lattice(nd, tau) if umax_lattice is None else float(umax_lattice)
+    dt = ul * dx / umax
     over = [f"domain.size=[{nx * dx!r},{ny * dx!r}]", f"domain.cells=[{nx},{ny}]",
             "fluid.tau=null", f"fluid.dt={dt!r}", f"fluid.velocity_scale={umax * 2 / 3!r}",
             f"fluid.length_scale={DRAG_D!r}",
@@ -243,12 +266,15 @@ def drag_scene(cells_per_diameter: int, coupling: str = "imb", opts=None,
 
 
 def drag_coefficient(cells_per_diameter: int, coupling="imb", opts=None, collision="trt",
-                     solid_fraction=None, tol=1e-8, chunk=1000, with_sim=False):
+                     solid_fraction=None, tol=1e-8, chunk=1000, with_sim=False,
+                     umax_lattice=None, tau: float = DRAG_TAU):
     """C_D of the steady flow (``steady`` with ``tol`` per ``chunk`` steps) and the number
-    of steps (+ the Simulation with ``with_sim``)."""
-    sim = _simulation(drag_scene(cells_per_diameter, coupling, opts, collision, solid_fraction))
+    of steps (+ the Simulation with ``with_sim``); scaling as :func:`drag_scene`."""
+    sim = _simulation(drag_scene(cells_per_diameter, coupling, opts, collision, solid_fraction,
+                                 umax_lattice=umax_lattice, tau=tau))
     f = steady(sim, coupling_of(sim), tol=tol, chunk=chunk)
-    umean = 2 * DRAG_UMAX_LATTICE / 3
+    ul = drag_umax_lattice(cells_per_diameter, tau) if umax_lattice is None else umax_lattice
+    umean = 2 * ul / 3
     cd = 2 * f / (umean ** 2 * cells_per_diameter)
     return (cd, sim.step_count, sim) if with_sim else (cd, sim.step_count)
 
@@ -258,16 +284,20 @@ def drag_coefficient(cells_per_diameter: int, coupling="imb", opts=None, collisi
 
 COUPLINGS = ("imb", "mbb", "ib")
 STRATEGIES = ("sector_triangle", "exact", "subcell", "edge_average", "linear")
+#: mbb's link rules in the sweep: its default (halfway) and the interpolated one that
+#: converges regularly in docs/validation.md's settling study
+MBB_LINKS = ("halfway", "bouzidi_linear")
 COLLISIONS = ("bgk", "trt")
 # resolutions (drag: cells per diameter; settling: cells per radius)
-FULL = {"drag": (8, 12, 16), "settling": (4, 6, 8)}
-# --quick: tiny grids (BGK diverges on the drag case below D = 8: tau 0.52-0.53 there, so
-# the quick drag runs are TRT), a few methods whose fluid variants (bgk/trt with no forcing
-# or the guo force field) and coupling kernels the existing tests compile anyway. mbb is
-# left out: on these grids its error does not fall monotonically (drag, TRT: -6.03 % at
-# D = 4, +6.03 % at D = 6; settling, BGK: -0.45 %, -1.06 %, -1.23 % at r = 3, 4, 6).
-QUICK = {"drag": (4, 6), "settling": (3, 4, 6)}
-QUICK_METHODS = {"drag": (("imb", "sector_triangle", "trt"), ("ib", "-", "trt")),
+FULL = {"drag": (8, 16, 32), "settling": (4, 6, 8)}
+# --quick: tiny grids, a few methods whose fluid variants (bgk/trt with no forcing or the
+# guo force field) and coupling kernels the existing tests compile anyway. The quick drag
+# runs are TRT (at D = 4 the lattice Mach number is 0.22) and mbb is left out of the quick
+# settling runs: with its default halfway links its error does not fall monotonically
+# (BGK: -0.45 %, -1.06 %, -1.23 % at r = 3, 4, 6).
+QUICK = {"drag": (4, 8), "settling": (3, 4, 6)}
+QUICK_METHODS = {"drag": (("imb", "sector_triangle", "trt"), ("mbb", "bouzidi_linear", "trt"),
+                          ("ib", "-", "trt")),
                  "settling": (("imb", "sector_triangle", "bgk"), ("imb", "sector_triangle", "trt"),
                               ("ib", "-", "bgk"))}
 DRAG_TOL = 1e-7            # relative change of the drag per 1000 steps that ends a drag run
@@ -282,18 +312,30 @@ VALIDATION_RATES = {
     ("drag", "mbb", "trt"): "order 0.55 (D = 10 -> 20)",
     ("drag", "ib", "trt"): "order 0.87 (D = 10 -> 20)",
 }
-CSV_COLUMNS = ["case", "resolution", "resolution_unit", "coupling", "solid_fraction",
-               "collision", "quantity", "value", "reference", "reference_source",
+CSV_COLUMNS = ["case", "resolution", "resolution_unit", "coupling", "geometry",
+               "collision", "tau", "quantity", "value", "reference", "reference_source",
                "rel_error", "wall_s", "cpu_s", "steps", "cells", "peak_rss_mb", "base_rss_mb",
                "error"]
 
 
 def all_methods():
+    """(coupling, geometry, collision) of the full sweep: the geometry is the boundary
+    representation, imb's solid-fraction strategy or mbb's link rule ("-" for ib)."""
     out = []
     for coll in COLLISIONS:
         out += [("imb", s, coll) for s in STRATEGIES]
-        out += [("mbb", "-", coll), ("ib", "-", coll)]
+        out += [("mbb", links, coll) for links in MBB_LINKS]
+        out += [("ib", "-", coll)]
     return out
+
+
+def method_options(coupling, geometry):
+    """(solid-fraction strategy or None, coupling options) of a method's geometry."""
+    if coupling == "imb":
+        return (None if geometry in (None, "-") else geometry), {}
+    if coupling == "mbb" and geometry not in (None, "-"):
+        return None, {"links": geometry}
+    return None, {}
 
 
 def method_label(coupling, sf, collision):
@@ -301,7 +343,7 @@ def method_label(coupling, sf, collision):
 
 
 def _label(row):
-    return method_label(row["coupling"], row["solid_fraction"], row["collision"])
+    return method_label(row["coupling"], row["geometry"], row["collision"])
 
 
 def plan_runs(quick=False, cases=("drag", "settling"), methods=None):
@@ -309,8 +351,10 @@ def plan_runs(quick=False, cases=("drag", "settling"), methods=None):
     out = []
     for case in cases:
         meth = methods or (QUICK_METHODS[case] if quick else all_methods())
-        out += [{"case": case, "resolution": r, "coupling": c, "solid_fraction": s,
-                 "collision": k} for (c, s, k) in meth for r in res[case]]
+        tau = {"drag": QUICK_DRAG_TAU if quick else DRAG_TAU}.get(case)
+        out += [{"case": case, "resolution": r, "coupling": c, "geometry": s,
+                 "collision": k, **({"tau": tau} if tau is not None else {})}
+                for (c, s, k) in meth for r in res[case]]
     return out
 
 
@@ -328,18 +372,21 @@ def _maxrss_mb():
 def run_one(spec: dict) -> dict:
     """One run of the sweep in this process (see the module docstring for what is timed)."""
     case, r = spec["case"], int(spec["resolution"])
-    cp, sf, coll = spec["coupling"], spec["solid_fraction"], spec["collision"]
-    extra = [f"fluid.collision={coll}"] + ([f"solid_fraction.type={sf}"] if cp == "imb" else [])
+    cp, geo, coll = spec["coupling"], spec["geometry"], spec["collision"]
+    sf, opts = method_options(cp, geo)
+    extra = ([f"fluid.collision={coll}"] + ([f"solid_fraction.type={sf}"] if sf else [])
+             + [f"coupling.{k}={v}" for k, v in opts.items()])
     # warm-up: the same method on a tiny grid, a few steps (compiles or loads the kernels)
     if case == "drag":
-        _simulation(drag_scene(4, cp, None, coll, sf)).run(3)
+        _simulation(drag_scene(8, cp, opts, coll, sf, tau=spec["tau"])).run(3)
     else:
         _simulation(settling_scene(3, cp, extra)).run(3)
     base = _maxrss_mb()
     c0 = _cpu_s()
     t0 = time.perf_counter()
     if case == "drag":
-        value, steps, sim = drag_coefficient(r, cp, None, coll, sf, tol=DRAG_TOL, with_sim=True)
+        value, steps, sim = drag_coefficient(r, cp, opts, coll, sf, tol=DRAG_TOL, with_sim=True,
+                                             tau=spec["tau"])
         ref, src = TUREK_CD, TUREK_SOURCE
     else:
         value, _, _, _, sim = terminal_velocity(r, cp, extra=extra, with_sim=True)
@@ -350,6 +397,7 @@ def run_one(spec: dict) -> dict:
     bad = "" if math.isfinite(value) else f"diverged: non-finite {QUANTITY[case]} at step {steps}"
     return {**spec, "resolution_unit": RESOLUTION_UNIT[case], "quantity": QUANTITY[case],
             "value": float(value), "reference": ref, "reference_source": src,
+            "tau": float(sim.lattice.values["tau"]),
             "rel_error": float(value / ref - 1), "wall_s": wall, "cpu_s": cpu,
             "steps": int(steps),
             "cells": int(sim.nx * sim.ny), "peak_rss_mb": _maxrss_mb(), "base_rss_mb": base,
@@ -443,7 +491,7 @@ def _ok(rows):
 def _methods_of(rows):
     seen = []
     for r in rows:
-        m = (r["coupling"], r["solid_fraction"], r["collision"])
+        m = (r["coupling"], r["geometry"], r["collision"])
         if m not in seen:
             seen.append(m)
     return seen
@@ -456,7 +504,7 @@ def analyse(rows):
     for case in dict.fromkeys(r["case"] for r in ok):
         for m in _methods_of([r for r in ok if r["case"] == case]):
             rr = sorted((r for r in ok if r["case"] == case and
-                         (r["coupling"], r["solid_fraction"], r["collision"]) == m),
+                         (r["coupling"], r["geometry"], r["collision"]) == m),
                         key=lambda r: r["resolution"])
             res = [r["resolution"] for r in rr]
             err = [r["rel_error"] for r in rr]
@@ -499,7 +547,7 @@ def recommend(rows, case, budget, summary, clock="cpu"):
     for r in _ok(rows):
         if r["case"] != case:
             continue
-        m = (r["coupling"], r["solid_fraction"], r["collision"])
+        m = (r["coupling"], r["geometry"], r["collision"])
         s = summary[case, m]
         finer = [abs(e) for res, e in zip(s["resolutions"], s["errors"])
                  if res >= r["resolution"]]
@@ -534,7 +582,7 @@ def write_markdown(path, rows, summary, quick=False, jobs=1, total=None, clock="
             cells = []
             for x in res:
                 rr = [r for r in cr if r["resolution"] == x and
-                      (r["coupling"], r["solid_fraction"], r["collision"]) == m]
+                      (r["coupling"], r["geometry"], r["collision"]) == m]
                 cells.append(f"{rr[0]['rel_error']:+.2%}, {rr[0][key]:.1f} s" if rr else "-")
             lines.append(f"| {method_label(*m)} | " + " | ".join(cells) +
                          f" | {_f(s['fitted_order'])} | {'yes' if s['monotone'] else 'no'} |")
@@ -587,7 +635,7 @@ def plot_pareto(path, rows, clock="cpu"):
     for ax, case in zip(axes[0], cases):
         cr = [r for r in ok if r["case"] == case]
         for k, m in enumerate(methods):
-            rr = sorted((r for r in cr if (r["coupling"], r["solid_fraction"],
+            rr = sorted((r for r in cr if (r["coupling"], r["geometry"],
                                            r["collision"]) == m), key=lambda r: r["resolution"])
             if not rr:
                 continue
@@ -622,7 +670,7 @@ def plot_pareto(path, rows, clock="cpu"):
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true",
-                   help="tiny grids (drag D = 4, 6; settling r = 3, 4, 6) and a few methods")
+                   help="tiny grids (drag D = 4, 8; settling r = 3, 4, 6) and a few methods")
     p.add_argument("--jobs", type=int, default=1,
                    help="runs at a time (each a one-thread process; >1 makes the timings "
                    "share the cores)")

@@ -3,8 +3,9 @@ its error falls with resolution for every method it runs; the CSV, the Markdown 
 the Pareto plot are written with the expected content. No timing is asserted.
 
 The quick sweep (lbdem.accuracy.QUICK, QUICK_METHODS): the Schaefer & Turek drag case at
-4 and 6 cells per diameter (imb and ib, TRT), the settling disk at 3, 4 and 6 cells per
-radius (imb BGK and TRT, ib BGK). mbb is not in it: on those grids its error does not
+4 and 8 cells per diameter (tau 0.55, diffusive scaling; imb, mbb with Bouzidi links and ib,
+TRT), the settling disk at 3, 4 and 6 cells per radius (imb BGK and TRT, ib BGK). mbb with
+its default halfway links is not in the settling part: on those grids its error does not
 fall monotonically (see the comment at QUICK in framework/accuracy.py and
 docs/performance.md, "Accuracy against run time"). The fluid and coupling kernel
 variants are ones the other tests compile anyway.
@@ -39,7 +40,7 @@ def test_quick_sweep_writes_csv_md_and_png(quick_run):
     with open(out / "accuracy.csv", newline="") as fh:
         header = next(csv.reader(fh))
     assert header == A.CSV_COLUMNS
-    for col in ("case", "resolution", "coupling", "solid_fraction", "collision", "quantity",
+    for col in ("case", "resolution", "coupling", "geometry", "collision", "quantity",
                 "reference", "reference_source", "rel_error", "wall_s", "steps",
                 "peak_rss_mb"):
         assert col in header
@@ -50,8 +51,8 @@ def test_quick_sweep_writes_csv_md_and_png(quick_run):
         assert float(r["wall_s"]) > 0 and int(r["steps"]) > 0 and float(r["peak_rss_mb"]) > 0
         assert math.isfinite(float(r["rel_error"]))
         assert r["reference_source"]
-        if r["coupling"] != "imb":
-            assert r["solid_fraction"] == "-"
+        if r["coupling"] == "ib":
+            assert r["geometry"] == "-"
     assert {r["case"] for r in rows} == {"drag", "settling"}
     assert {r["collision"] for r in rows} == {"bgk", "trt"}
     assert float([r for r in rows if r["case"] == "drag"][0]["reference"]) == A.TUREK_CD
@@ -68,10 +69,10 @@ def test_quick_sweep_writes_csv_md_and_png(quick_run):
 def test_quick_sweep_error_falls_with_resolution_for_every_method(quick_run):
     out, _ = quick_run
     rows = _rows(out)
-    methods = {(r["case"], r["coupling"], r["solid_fraction"], r["collision"]) for r in rows}
+    methods = {(r["case"], r["coupling"], r["geometry"], r["collision"]) for r in rows}
     assert len(methods) == sum(len(v) for v in A.QUICK_METHODS.values())
     for m in methods:
-        rr = sorted((r for r in rows if (r["case"], r["coupling"], r["solid_fraction"],
+        rr = sorted((r for r in rows if (r["case"], r["coupling"], r["geometry"],
                                           r["collision"]) == m),
                     key=lambda r: int(r["resolution"]))
         assert len(rr) >= 2
@@ -92,7 +93,7 @@ def test_pareto_front_and_fitted_order():
 def test_recommendation_needs_the_budget_at_every_finer_resolution():
     """A run inside the budget only by a zero crossing of its method's error is not picked."""
     def row(m, res, err, wall):
-        return {"case": "c", "coupling": m, "solid_fraction": "-", "collision": "bgk",
+        return {"case": "c", "coupling": m, "geometry": "-", "collision": "bgk",
                 "resolution": res, "rel_error": err, "wall_s": wall, "value": 1 + err,
                 "error": ""}
     rows = [row("a", 4, 0.001, 1.0), row("a", 8, 0.03, 2.0),     # lucky crossing at 4
