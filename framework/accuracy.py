@@ -8,9 +8,10 @@ do not use one: "-") x collision operator (bgk, trt):
   to the Schaefer & Turek (1996) benchmark 2D-1 (channel 22 D x 4.1 D, cylinder
   at (2 D, 2 D), parabolic inflow, pressure outlet, Re = U_mean D / nu = 20,
   tau = 0.57 at every size, i.e. diffusive scaling: the lattice Mach number falls
-  as 1/D, 0.15 at D = 8; nested resolutions, D = 8, 16, 32, the cylinder centre
-  on a cell corner at each and every coarse cell a 2 x 2 block of fine ones; the
-  sizes 8, 12, 16 gave a non-monotone C_D, imb/TRT +0.94, +1.30, +0.49 %, as the
+  as 1/D, 0.15 at D = 8; nested grids, nominally D = 8, 16, 32 cells, the
+  channel 33, 66, 132 cells tall so that H = 4.1 D holds exactly (D = 8.05,
+  16.10, 32.20 cells), every coarse cell a 2 x 2 block of fine ones; the sizes
+  8, 12, 16 gave a non-monotone C_D, imb/TRT +0.94, +1.30, +0.49 %, as the
   circle's place relative to the cell centres changes). The quantity is
   the drag coefficient C_D = 2 F / (rho U_mean^2 D) of the steady flow; the
   reference C_D = 5.58, the middle of the 5.57-5.59 bounds of Schaefer & Turek
@@ -235,23 +236,39 @@ DRAG_TAU = 0.57
 QUICK_DRAG_TAU = 0.55
 
 
-def drag_umax_lattice(cells_per_diameter: int, tau: float = DRAG_TAU) -> float:
-    """Lattice U_max of the drag case at ``tau``: ``1.5 Re nu / D``, ``nu = (tau - 1/2) / 3``."""
+def drag_grid(cells_per_diameter: int) -> tuple[int, int, float]:
+    """(nx, ny, D in cells) of the drag case at a nominal ``cells_per_diameter``.
+
+    The channel is exactly 4.1 D tall: ny cells with D = ny / 4.1 (not an integer).
+    ny = 33 x nominal / 8 for nominal multiples of 8, so that the grids 8, 16, 32 nest
+    (33, 66, 132 cells); round(4.1 nominal) otherwise. Rounding H to whole cells at an
+    integer D instead (33, 66, 131 cells for D = 8, 16, 32) changes the blockage D/H by
+    0.8 % between D = 16 and 32, about 0.5 % of C_D: more than the discretisation
+    error at D = 32."""
+    nd = int(cells_per_diameter)
+    ny = 33 * nd // 8 if nd % 8 == 0 else int(round(4.1 * nd))
+    d = ny / 4.1
+    return int(round(22 * d)), ny, d
+
+
+def drag_umax_lattice(cells_per_diameter: float, tau: float = DRAG_TAU) -> float:
+    """Lattice U_max of the drag case at ``tau``: ``1.5 Re nu / D``, ``nu = (tau - 1/2) / 3``,
+    D in cells (:func:`drag_grid`)."""
     return 1.5 * DRAG_RE * (tau - 0.5) / 3.0 / cells_per_diameter
 
 
 def drag_scene(cells_per_diameter: int, coupling: str = "imb", opts=None,
                collision: str = "trt", solid_fraction=None, extra=(), umax_lattice=None,
                tau: float = DRAG_TAU):
-    """configs/cylinder_drag.yaml reshaped to Schaefer & Turek 2D-1 at ``cells_per_diameter``
-    cells per diameter (in SI: the scene's D = 1.2 mm and water; U_max = 1.5 Re nu / D).
-    dt is chosen so that the lattice U_max is :func:`drag_umax_lattice` (``tau`` fixed:
-    diffusive scaling), or ``umax_lattice`` where given (acoustic scaling)."""
-    nd = int(cells_per_diameter)
-    dx = DRAG_D / nd
-    nx, ny = 22 * nd, int(round(4.1 * nd))
+    """configs/cylinder_drag.yaml reshaped to Schaefer & Turek 2D-1 at a nominal
+    ``cells_per_diameter`` (the grid of :func:`drag_grid`; in SI: the scene's D = 1.2 mm
+    and water; U_max = 1.5 Re nu / D). dt is chosen so that the lattice U_max is
+    :func:`drag_umax_lattice` (``tau`` fixed: diffusive scaling), or ``umax_lattice``
+    where given (acoustic scaling)."""
+    nx, ny, d = drag_grid(cells_per_diameter)
+    dx = DRAG_D / d
     umax = 1.5 * DRAG_RE * DRAG_NU / DRAG_D
-    ul = drag_umax_lattice(nd, tau) if umax_lattice is None else float(umax_lattice)
+    ul = drag_umax_lattice(d, tau) if umax_lattice is None else float(umax_lattice)
     dt = ul * dx / umax
     over = [f"domain.size=[{nx * dx!r},{ny * dx!r}]", f"domain.cells=[{nx},{ny}]",
             "fluid.tau=null", f"fluid.dt={dt!r}", f"fluid.velocity_scale={umax * 2 / 3!r}",
@@ -273,9 +290,10 @@ def drag_coefficient(cells_per_diameter: int, coupling="imb", opts=None, collisi
     sim = _simulation(drag_scene(cells_per_diameter, coupling, opts, collision, solid_fraction,
                                  umax_lattice=umax_lattice, tau=tau))
     f = steady(sim, coupling_of(sim), tol=tol, chunk=chunk)
-    ul = drag_umax_lattice(cells_per_diameter, tau) if umax_lattice is None else umax_lattice
+    d = drag_grid(cells_per_diameter)[2]
+    ul = drag_umax_lattice(d, tau) if umax_lattice is None else umax_lattice
     umean = 2 * ul / 3
-    cd = 2 * f / (umean ** 2 * cells_per_diameter)
+    cd = 2 * f / (umean ** 2 * d)
     return (cd, sim.step_count, sim) if with_sim else (cd, sim.step_count)
 
 
@@ -292,25 +310,27 @@ COLLISIONS = ("bgk", "trt")
 FULL = {"drag": (8, 16, 32), "settling": (4, 6, 8)}
 # --quick: tiny grids, a few methods whose fluid variants (bgk/trt with no forcing or the
 # guo force field) and coupling kernels the existing tests compile anyway. The quick drag
-# runs are TRT (at D = 4 the lattice Mach number is 0.22) and mbb is left out of the quick
-# settling runs: with its default halfway links its error does not fall monotonically
-# (BGK: -0.45 %, -1.06 %, -1.23 % at r = 3, 4, 6).
+# runs are TRT (at D = 4 the lattice Mach number is 0.22). mbb is left out: at D = 4 -> 8
+# its error barely moves (Bouzidi links, TRT: 2.70 %, 2.48 %: D = 4 is below its asymptotic
+# range; the full sweep's 8/16/32 fall monotonically) and with halfway links the settling
+# error does not fall monotonically (BGK: -0.45 %, -1.06 %, -1.23 % at r = 3, 4, 6).
 QUICK = {"drag": (4, 8), "settling": (3, 4, 6)}
-QUICK_METHODS = {"drag": (("imb", "sector_triangle", "trt"), ("mbb", "bouzidi_linear", "trt"),
-                          ("ib", "-", "trt")),
+QUICK_METHODS = {"drag": (("imb", "sector_triangle", "trt"), ("ib", "-", "trt")),
                  "settling": (("imb", "sector_triangle", "bgk"), ("imb", "sector_triangle", "trt"),
                               ("ib", "-", "bgk"))}
 DRAG_TOL = 1e-7            # relative change of the drag per 1000 steps that ends a drag run
 RESOLUTION_UNIT = {"drag": "cells per diameter", "settling": "cells per radius"}
 QUANTITY = {"drag": "C_D", "settling": "terminal velocity [m/s]"}
-# what docs/validation.md states for the same cases (default options of each model)
+# what docs/validation.md states for the same cases
 VALIDATION_RATES = {
-    ("settling", "imb", "bgk"): "order 1.75 (Richardson, r = 5/10/20)",
-    ("settling", "mbb", "bgk"): "no order (differences do not shrink on 5/10/20)",
-    ("settling", "ib", "bgk"): "no order (second difference changes sign on 5/10/20)",
-    ("drag", "imb", "trt"): "no monotone trend (+1.10 %, +1.27 % at D = 10, 20)",
-    ("drag", "mbb", "trt"): "order 0.55 (D = 10 -> 20)",
-    ("drag", "ib", "trt"): "order 0.87 (D = 10 -> 20)",
+    ("settling", "imb", "sector_triangle", "bgk"): "order 1.75 (Richardson, r = 5/10/20)",
+    ("settling", "mbb", "halfway", "bgk"): "no order (differences do not shrink on 5/10/20)",
+    ("settling", "mbb", "bouzidi_linear", "bgk"): "order 1.84 (Richardson, r = 5/10/20)",
+    ("settling", "ib", "-", "bgk"): "no order (second difference changes sign on 5/10/20)",
+    ("drag", "imb", "sector_triangle", "trt"): "error order 1.14, 1.44 (D = 8/16/32)",
+    ("drag", "mbb", "halfway", "trt"): "error order 1.32, 1.90 (D = 8/16/32)",
+    ("drag", "mbb", "bouzidi_linear", "trt"): "error order 1.74, 1.76 (D = 8/16/32)",
+    ("drag", "ib", "-", "trt"): "error order 1.81, 1.47 (D = 8/16/32)",
 }
 CSV_COLUMNS = ["case", "resolution", "resolution_unit", "coupling", "geometry",
                "collision", "tau", "quantity", "value", "reference", "reference_source",
@@ -529,7 +549,7 @@ def _f(x, fmt="{:.2f}"):
 def rates_lines(summary):
     lines = ["convergence (|error| against resolution):"]
     for (case, m), s in summary.items():
-        v = VALIDATION_RATES.get((case, m[0], m[2])) if m[1] in ("-", "sector_triangle") else None
+        v = VALIDATION_RATES.get((case, *m))
         lines.append(f"  {case:8s} {method_label(*m):24s} fitted order {_f(s['fitted_order'])}, "
                      f"last pair {_f(s['last_pair_order'])}, Richardson "
                      f"{_f(s['richardson_order'])}, monotone {'yes' if s['monotone'] else 'NO'}"

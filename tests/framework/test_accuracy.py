@@ -3,11 +3,10 @@ its error falls with resolution for every method it runs; the CSV, the Markdown 
 the Pareto plot are written with the expected content. No timing is asserted.
 
 The quick sweep (lbdem.accuracy.QUICK, QUICK_METHODS): the Schaefer & Turek drag case at
-4 and 8 cells per diameter (tau 0.55, diffusive scaling; imb, mbb with Bouzidi links and ib,
-TRT), the settling disk at 3, 4 and 6 cells per radius (imb BGK and TRT, ib BGK). mbb with
-its default halfway links is not in the settling part: on those grids its error does not
-fall monotonically (see the comment at QUICK in framework/accuracy.py and
-docs/performance.md, "Accuracy against run time"). The fluid and coupling kernel
+4 and 8 cells per diameter (tau 0.55, diffusive scaling; imb and ib, TRT), the settling disk
+at 3, 4 and 6 cells per radius (imb BGK and TRT, ib BGK). mbb is not in it: on these grids
+its error barely moves or does not fall monotonically (see the comment at QUICK in
+framework/accuracy.py and docs/performance.md, "Accuracy against run time"). The fluid and coupling kernel
 variants are ones the other tests compile anyway.
 """
 from __future__ import annotations
