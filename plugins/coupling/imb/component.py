@@ -210,6 +210,11 @@ class Imb(CouplingBase):
                  else K.geometry_disjoint)
             nu = g(self._cb, self._fb, off, *a[0], parity, *a[1])
             self.nspans = self.ndeep = 0
+        self._geometry_done(nu)
+
+    def _geometry_done(self, nu) -> None:
+        """After a geometry kernel: ``nu`` covered cells, or ``-1 - e`` when entry e
+        reached a Zou-He node (refused with the reason); the slot cache is stale."""
         if nu < 0:
             self.nu = 0
             self.nspans = self.ndeep = 0
@@ -249,13 +254,7 @@ class Imb(CouplingBase):
         self._m = int(cnt[2])
         self.nspans = int(cnt[0])
         self.ndeep = int(cnt[1])
-        if nu < 0:
-            self.nu = 0
-            self.nspans = self.ndeep = 0
-            self._zou_he(-1 - nu)
-        self.nu = nu
-        if self._slot_cache:
-            self._slot_cache = {}
+        self._geometry_done(nu)
 
     def update_geometry(self, X, Y, R, parity=None) -> None:
         """Group the covered cells; with ``parity`` (moving particles) also their
