@@ -83,6 +83,26 @@ DEEP_MOMENTS = 2
 
 
 @njit(cache=True, inline="always")
+def _equilibrium_by_pairs(rho, us, vs):
+    """f^eq_0..8(rho, u_s) (paper eq 4) by opposite pairs, D2Q9 order:
+    ``W rho (1 - 1.5 u^2 + (c.u)^2 / 2) +- W rho c.u`` with c.u = 3 (c . u_s).
+    Scalars only (a helper taking arrays pays reference counts per call)."""
+    base = 1.0 - 1.5 * (us * us + vs * vs)
+    r1 = W[1] * rho
+    r2 = W[5] * rho
+    ca = 3.0 * us
+    cb = 3.0 * vs
+    cc = ca + cb
+    cd = cb - ca
+    sa = r1 * (base + 0.5 * ca * ca)
+    sb = r1 * (base + 0.5 * cb * cb)
+    sc = r2 * (base + 0.5 * cc * cc)
+    sd = r2 * (base + 0.5 * cd * cd)
+    return (W[0] * rho * base, sa + r1 * ca, sb + r1 * cb, sa - r1 * ca, sb - r1 * cb,
+            sc + r2 * cc, sd + r2 * cd, sc - r2 * cc, sd - r2 * cd)
+
+
+@njit(cache=True, inline="always")
 def weight(eps, tau, mode):
     """B1: ``eps``; B2 (paper eq 19): ``eps (tau - 1/2) / ((1 - eps) + (tau - 1/2))``."""
     if mode == WEIGHT_B1:
@@ -283,27 +303,16 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                     dx -= nx * math.floor(dx / nx + 0.5)
                 us = usr
                 vs = Vp + Op * dx
-                ussq = 1.5 * (us * us + vs * vs)
-                base = 1.0 - ussq
-                r1 = W[1] * rho
-                r2 = W[5] * rho
-                ca = 3.0 * us
-                cb = 3.0 * vs
-                cc = ca + cb
-                cd = cb - ca
-                sa = r1 * (base + 0.5 * ca * ca)
-                sb = r1 * (base + 0.5 * cb * cb)
-                sc = r2 * (base + 0.5 * cc * cc)
-                sd = r2 * (base + 0.5 * cd * cd)
-                fl[o0 + x] = W[0] * rho * base
-                fl[o1 + x] = sa + r1 * ca
-                fl[o2 + x] = sa - r1 * ca
-                fl[o3 + x] = sb + r1 * cb
-                fl[o4 + x] = sb - r1 * cb
-                fl[o5 + x] = sc + r2 * cc
-                fl[o6 + x] = sc - r2 * cc
-                fl[o7 + x] = sd + r2 * cd
-                fl[o8 + x] = sd - r2 * cd
+                e0, e1, e2, e3, e4, e5, e6, e7, e8 = _equilibrium_by_pairs(rho, us, vs)
+                fl[o0 + x] = e0
+                fl[o1 + x] = e1
+                fl[o2 + x] = e3
+                fl[o3 + x] = e2
+                fl[o4 + x] = e4
+                fl[o5 + x] = e5
+                fl[o6 + x] = e7
+                fl[o7 + x] = e6
+                fl[o8 + x] = e8
             if fmode != FORCE_PAPER and direct:
                 # the running sums in registers: the same additions in the same
                 # order as F[p] += ... per cell
@@ -386,28 +395,8 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 dy -= ny * math.floor(dy / ny + 0.5)
             us = U[p] - OM[p] * dy
             vs = V[p] + OM[p] * dx
-            ussq = 1.5 * (us * us + vs * vs)
-            # f^eq by opposite pairs: W rho (1 - ussq + cu^2 / 2) +- W rho cu
-            base = 1.0 - ussq
-            r1 = W[1] * rho
-            r2 = W[5] * rho
-            ca = 3.0 * us
-            cb = 3.0 * vs
-            cc = ca + cb
-            cd = cb - ca
-            eq[0] = W[0] * rho * base
-            sa = r1 * (base + 0.5 * ca * ca)
-            sb = r1 * (base + 0.5 * cb * cb)
-            sc = r2 * (base + 0.5 * cc * cc)
-            sd = r2 * (base + 0.5 * cd * cd)
-            eq[1] = sa + r1 * ca
-            eq[3] = sa - r1 * ca
-            eq[2] = sb + r1 * cb
-            eq[4] = sb - r1 * cb
-            eq[5] = sc + r2 * cc
-            eq[7] = sc - r2 * cc
-            eq[6] = sd + r2 * cd
-            eq[8] = sd - r2 * cd
+            (eq[0], eq[1], eq[2], eq[3], eq[4], eq[5], eq[6],
+             eq[7], eq[8]) = _equilibrium_by_pairs(rho, us, vs)
             k = kk[u]
             if deep:
                 base = y * nxa + x
