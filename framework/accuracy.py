@@ -19,12 +19,21 @@ do not use one: "-") x collision operator (bgk, trt):
   shipped (uniform inflow, D/H = 0.2) has no reference value in the literature
   (docs/validation.md, its section 6.2 set-up), hence the reshaping.
   Resolution: cells per diameter.
-* ``settling``: configs/single_settling.yaml in the 6e-4 x 1.8e-3 m channel of
-  docs/validation.md ("Single settling disk"), refined at fixed tau = 1
-  (diffusive scaling); the quantity is the terminal velocity (mean speed over
-  0.06-0.09 s), the reference Faxen's Stokes drag of a cylinder midway between
-  two walls (Faxen 1946, in Happel & Brenner 1965), U = 5.651e-3 m/s.
-  Resolution: cells per radius.
+* ``settling``: configs/single_settling.yaml's disk (radius 5e-5 m, 2000 kg/m^3) in
+  its 6e-4 m wide channel of water, at a tenth of the gravity (Re 0.057) in a box
+  3.6e-3 m tall, starting at mid-height (``STOKES_SETTLING``), refined at fixed
+  tau = 1 (diffusive scaling); the reference is Faxen's Stokes drag of a cylinder
+  midway between two walls (Faxen 1946, in Happel & Brenner 1965), U = 5.651e-4 m/s.
+  docs/validation.md's settling study runs the paper's g = 9.8 (Re 0.57,
+  ``VALIDATION_SETTLING``), where inertia and the lid put the converged value about
+  0.5 % below Faxen's: too far for a reference at the sweep's finest errors.
+  Each point is two runs, the channel's centre line on a cell face (12 r cells wide)
+  and on a cell centre (12 r + 1 cells), each against Faxen's velocity for its own
+  width: a method whose error depends on where the disk sits on the grid (mbb with
+  halfway links: -0.6 % and +1.3 % at r = 8) is measured by the mean of the two, and
+  the CSV keeps both (``rel_error_face``, ``rel_error_centre``). The quantity is the
+  terminal velocity (mean speed over 0.20-0.35 s), reported as Faxen's velocity of
+  the nominal channel times the mean of the two ratios. Resolution: cells per radius.
 
 Every run is a fresh process (``python -m lbdem.accuracy --worker``): it first
 runs a few steps of the same method on a tiny grid (numba compiles or loads
@@ -52,6 +61,7 @@ import sys
 import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -68,9 +78,14 @@ def coupling_of(sim):
     return dict(sim.components)["coupling"]
 
 
-def steady(sim, c, tol=1e-9, chunk=500, max_steps=400_000):
+#: the step cap of :func:`steady`; a sweep run that reaches it says so in its ``note``
+STEADY_MAX_STEPS = 400_000
+
+
+def steady(sim, c, tol=1e-9, chunk=500, max_steps=STEADY_MAX_STEPS):
     """Step ``sim`` in chunks until the 2-step mean of the x force of coupling ``c``
-    changes by less than ``tol`` (relative) from one chunk to the next; returns it."""
+    changes by less than ``tol`` (relative) from one chunk to the next, or until
+    ``max_steps`` (check ``sim.step_count``); returns it."""
     prev = None
     f = float("nan")
     while sim.step_count < max_steps:
@@ -117,6 +132,23 @@ def richardson(r, u):
     return p, u3 - c * r3 ** -p
 
 
+def convergence_class(values):
+    """Celik et al. (2008, J. Fluids Eng. 130 078001, the ASME procedure for discretisation
+    error) on the three finest values u1, u2, u3 (coarse to fine): the ratio
+    R = (u3 - u2) / (u2 - u1) of successive differences; 0 < R < 1 monotone convergence,
+    -1 < R < 0 oscillatory convergence, |R| >= 1 divergence. (R, class); (nan, "-") with
+    fewer than three values."""
+    if len(values) < 3:
+        return float("nan"), "-"
+    u1, u2, u3 = values[-3:]
+    if u2 == u1:
+        return float("nan"), "-"
+    ratio = (u3 - u2) / (u2 - u1)
+    if abs(ratio) >= 1:
+        return ratio, "divergent"
+    return ratio, "monotone" if ratio > 0 else "oscillatory"
+
+
 def fitted_order(res, err):
     """Least-squares slope p of log|err| = a - p log(res) (nan with fewer than 2 points
     or a zero error)."""
@@ -157,13 +189,50 @@ def _method_overrides(coupling, solid_fraction, collision, opts=None):
 # single settling disk (docs/validation.md, "Single settling disk")
 
 SETTLING_SCENE = CONFIGS / "single_settling.yaml"
-WIDTH, HEIGHT = 6.0e-4, 1.8e-3      # m
+WIDTH = 6.0e-4                       # m, the channel (k = radius / half-width = 1/6)
 RADIUS = 5.0e-5                      # m
-T1, T2 = 0.06, 0.09                  # s, the averaging window
 PAPER_STOKES_SPHERE = 5.45e-3        # m/s, paper eq 30
 PAPER_SIMULATION = 5.75e-3           # m/s, paper figure 14 ("about")
 FAXEN_SOURCE = ("Faxen 1946 (Happel & Brenner 1965): Stokes drag of a cylinder midway "
                 "between two walls")
+STOKES_SOURCE = FAXEN_SOURCE + ", Re 0.057"
+
+
+@dataclass(frozen=True)
+class SettlingCase:
+    """A disk (radius RADIUS, 2000 kg/m^3) settling from rest on the centre line of a closed
+    water-filled box WIDTH wide; its terminal velocity is the mean speed over [t1, t2]."""
+    name: str
+    gravity: float      # m/s^2 (reduced gravity acts: the fluid carries no hydrostatic head)
+    height: float       # m, the box
+    start_y: float      # m, the disk's centre at t = 0
+    t1: float           # s, the averaging window
+    t2: float
+
+
+#: docs/validation.md ("Single settling disk"): the paper's section 6.3 disk at g = 9.8
+#: (Re = 0.57), in a box three widths tall, starting 1.5e-4 m below the lid.
+#: Its converged value lies about 0.5 % below Faxen's Stokes-limit velocity (imb and
+#: mbb/bouzidi_linear Richardson limits): the particle's inertia at Re 0.57 and the lid it
+#: starts near, so Faxen is not a reference below that level here.
+VALIDATION_SETTLING = SettlingCase("validation", 9.8, 1.8e-3, 1.8e-3 - 1.5e-4, 0.06, 0.09)
+#: the accuracy sweep's case: the same disk and channel at a tenth of the gravity
+#: (Re = U D / nu = 0.057; in a bounded channel the drag is odd and regular in U, so the
+#: first inertial correction to the Stokes drag is O(Re^2)), in a box six widths tall
+#: with the disk starting at mid-height (a Stokes disturbance in a channel decays as
+#: exp(-4.2 y / W): 3e-6 at 3 W), averaged over 0.20-0.35 s. Measured (imb, r = 4): the
+#: speed stays within 0.05 % of the window's mean from 0.22 s on; in the validation box,
+#: starting near the lid, the same disk is still 10 % below that plateau at 0.09 s and
+#: 0.8 % at 0.3 s. The convergence of the sweep's methods towards Faxen's velocity is
+#: in docs/validation.md.
+STOKES_SETTLING = SettlingCase("stokes", 0.98, 3.6e-3, 1.8e-3, 0.20, 0.35)
+#: where the centre line falls on the grid: a cell face (the channel an even number of
+#: cells wide, 12 r) or a cell centre (12 r + 1 cells, the walls half a cell further
+#: out on each side; Faxen's velocity taken at that width)
+PLACEMENTS = ("face", "centre")
+# the validation case's values (benchmarks/settling_convergence.py imports them)
+HEIGHT = VALIDATION_SETTLING.height
+T1, T2 = VALIDATION_SETTLING.t1, VALIDATION_SETTLING.t2
 
 
 def faxen_velocity(a=RADIUS, width=WIDTH, rho_p=2000.0, rho_f=1000.0, g=9.8, mu=1.0e-3):
@@ -174,24 +243,42 @@ def faxen_velocity(a=RADIUS, width=WIDTH, rho_p=2000.0, rho_f=1000.0, g=9.8, mu=
     return (rho_p - rho_f) * g * a * a * s / (4 * mu)
 
 
-def settling_scene(radius_cells: int, coupling: str = "imb", extra=()):
+def settling_width(radius_cells: int, placement: str = "face") -> float:
+    """Channel width [m] of ``placement`` at ``radius_cells`` cells per radius."""
+    if placement not in PLACEMENTS:
+        raise ValueError(f"placement {placement!r}: one of {PLACEMENTS}")
+    dx = RADIUS / radius_cells
+    return (round(WIDTH / dx) + (placement == "centre")) * dx
+
+
+def settling_reference(radius_cells: int, case: SettlingCase = STOKES_SETTLING,
+                       placement: str = "face") -> float:
+    """Faxen's velocity [m/s] for the channel of that run."""
+    return faxen_velocity(width=settling_width(radius_cells, placement), g=case.gravity)
+
+
+def settling_scene(radius_cells: int, coupling: str = "imb", extra=(),
+                   case: SettlingCase = VALIDATION_SETTLING, placement: str = "face"):
     """The channel scene at a radius of ``radius_cells`` cells (no output, one thread).
     For mbb and ib the scene's solid-fraction block is dropped (they do not use it)."""
     dx = RADIUS / radius_cells
-    nx, ny = round(WIDTH / dx), round(HEIGHT / dx)
-    over = [f"domain.size=[{WIDTH},{HEIGHT}]", f"domain.cells=[{nx},{ny}]",
-            f"particles.0.position=[{WIDTH / 2},{HEIGHT - 1.5e-4}]",
+    width = settling_width(radius_cells, placement)
+    nx, ny = round(width / dx), round(case.height / dx)
+    over = [f"domain.size=[{width},{case.height}]", f"domain.cells=[{nx},{ny}]",
+            f"particles.0.position=[{width / 2},{case.start_y}]",
+            f"body_force.gravity=[0.0,{-case.gravity}]",
             *_method_overrides(coupling, None, None), "output=[]", "run.threads=1", *extra]
     return _load(SETTLING_SCENE, over)
 
 
 def terminal_velocity(radius_cells: int, coupling: str = "imb", series_every: float = 5e-4,
-                      extra=(), with_sim=False):
+                      extra=(), with_sim=False, case: SettlingCase = VALIDATION_SETTLING,
+                      placement: str = "face"):
     """(U_t [m/s], times [s], vy [m/s], wall seconds of the time loop) of one run
     (+ the Simulation with ``with_sim``)."""
-    sim = _simulation(settling_scene(radius_cells, coupling, extra))
+    sim = _simulation(settling_scene(radius_cells, coupling, extra, case, placement))
     dt = sim.units.dt
-    n1, n2 = round(T1 / dt), round(T2 / dt)
+    n1, n2 = round(case.t1 / dt), round(case.t2 / dt)
     every = max(1, round(series_every / dt))
     p = sim.particles
     ts, vs = [0.0], [0.0]
@@ -312,12 +399,11 @@ FULL = {"drag": (8, 16, 32), "settling": (4, 6, 8)}
 # guo force field) and coupling kernels the existing tests compile anyway. The quick drag
 # runs are TRT (at D = 4 the lattice Mach number is 0.22). mbb is left out: at D = 4 -> 8
 # its error barely moves (Bouzidi links, TRT: 2.70 %, 2.48 %: D = 4 is below its asymptotic
-# range; the full sweep's 8/16/32 fall monotonically) and with halfway links the settling
-# error does not fall monotonically (BGK: -0.45 %, -1.06 %, -1.23 % at r = 3, 4, 6).
+# range; the full sweep's 8/16/32 fall monotonically). The quick settling runs are BGK
+# (each point is two runs; TRT is in the quick drag runs).
 QUICK = {"drag": (4, 8), "settling": (3, 4, 6)}
 QUICK_METHODS = {"drag": (("imb", "sector_triangle", "trt"), ("ib", "-", "trt")),
-                 "settling": (("imb", "sector_triangle", "bgk"), ("imb", "sector_triangle", "trt"),
-                              ("ib", "-", "bgk"))}
+                 "settling": (("imb", "sector_triangle", "bgk"), ("ib", "-", "bgk"))}
 DRAG_TOL = 1e-7            # relative change of the drag per 1000 steps that ends a drag run
 RESOLUTION_UNIT = {"drag": "cells per diameter", "settling": "cells per radius"}
 QUANTITY = {"drag": "C_D", "settling": "terminal velocity [m/s]"}
@@ -334,8 +420,8 @@ VALIDATION_RATES = {
 }
 CSV_COLUMNS = ["case", "resolution", "resolution_unit", "coupling", "geometry",
                "collision", "tau", "quantity", "value", "reference", "reference_source",
-               "rel_error", "wall_s", "cpu_s", "steps", "cells", "peak_rss_mb", "base_rss_mb",
-               "error"]
+               "rel_error", "rel_error_face", "rel_error_centre", "wall_s", "cpu_s", "steps",
+               "cells", "peak_rss_mb", "base_rss_mb", "note", "error"]
 
 
 def all_methods():
@@ -408,20 +494,34 @@ def run_one(spec: dict) -> dict:
         value, steps, sim = drag_coefficient(r, cp, opts, coll, sf, tol=DRAG_TOL, with_sim=True,
                                              tau=spec["tau"])
         ref, src = TUREK_CD, TUREK_SOURCE
+        per_run = 1
     else:
-        value, _, _, _, sim = terminal_velocity(r, cp, extra=extra, with_sim=True)
-        steps = sim.step_count
-        ref, src = faxen_velocity(), FAXEN_SOURCE
-    wall = time.perf_counter() - t0
-    cpu = _cpu_s() - c0
+        # both placements of the centre line on the grid (PLACEMENTS), each against
+        # Faxen's velocity for its own channel width; the value is Faxen's velocity of
+        # the nominal channel times the mean of the two ratios (so every resolution has
+        # the same reference), the times those of one run
+        ratios = {}
+        for placement in PLACEMENTS:
+            u, _, _, _, sim = terminal_velocity(r, cp, extra=extra, with_sim=True,
+                                                case=STOKES_SETTLING, placement=placement)
+            ratios[placement] = u / settling_reference(r, STOKES_SETTLING, placement)
+        ref, src = faxen_velocity(g=STOKES_SETTLING.gravity), STOKES_SOURCE
+        value = ref * float(np.mean(list(ratios.values())))
+        steps, per_run = sim.step_count, len(PLACEMENTS)
+        placement_errors = {f"rel_error_{pl}": q - 1 for pl, q in ratios.items()}
+    wall = (time.perf_counter() - t0) / per_run
+    cpu = (_cpu_s() - c0) / per_run
     bad = "" if math.isfinite(value) else f"diverged: non-finite {QUANTITY[case]} at step {steps}"
+    note = (f"stopped at the {STEADY_MAX_STEPS}-step cap, not at the tolerance"
+            if case == "drag" and steps >= STEADY_MAX_STEPS else "")
     return {**spec, "resolution_unit": RESOLUTION_UNIT[case], "quantity": QUANTITY[case],
             "value": float(value), "reference": ref, "reference_source": src,
             "tau": float(sim.lattice.values["tau"]),
             "rel_error": float(value / ref - 1), "wall_s": wall, "cpu_s": cpu,
+            **(placement_errors if case == "settling" else {}),
             "steps": int(steps),
             "cells": int(sim.nx * sim.ny), "peak_rss_mb": _maxrss_mb(), "base_rss_mb": base,
-            "error": bad}
+            "note": note, "error": bad}
 
 
 def _run_subprocess(spec: dict, timeout: float) -> dict:
@@ -497,8 +597,8 @@ def read_csv(path):
         rows = list(csv.DictReader(fh))
     for r in rows:
         r["resolution"] = int(r["resolution"])
-        for k in ("value", "reference", "rel_error", "wall_s", "cpu_s", "peak_rss_mb",
-                  "base_rss_mb"):
+        for k in ("value", "reference", "rel_error", "rel_error_face", "rel_error_centre",
+                  "wall_s", "cpu_s", "peak_rss_mb", "base_rss_mb"):
             r[k] = float(r[k]) if r.get(k) not in (None, "") else float("nan")
         r["steps"] = int(r["steps"]) if r.get("steps") else 0
     return rows
@@ -531,15 +631,24 @@ def analyse(rows):
             val = [r["value"] for r in rr]
             ab = [abs(e) for e in err]
             mono = all(b < a for a, b in zip(ab, ab[1:]))
-            p_rich = richardson(res, val)[0] if len(res) == 3 else float("nan")
+            p_rich, u_rich = (richardson(res, val) if len(res) == 3
+                              else (float("nan"), float("nan")))
+            ratio, klass = convergence_class(val)
             last = (math.log(ab[-2] / ab[-1]) / math.log(res[-1] / res[-2])
                     if len(res) >= 2 and ab[-1] > 0 and ab[-2] > 0 else float("nan"))
             out[case, m] = {"resolutions": res, "errors": err, "values": val,
                             "walls": [r["wall_s"] for r in rr], "monotone": mono,
                             "fitted_order": fitted_order(res, err), "last_pair_order": last,
                             "sign_change": len({np.sign(e) for e in err}) > 1,
-                            "richardson_order": p_rich}
+                            "richardson_order": p_rich,
+                            "richardson_error": (u_rich / rr[0]["reference"] - 1 if "reference" in rr[0]
+                                                 else float("nan")),
+                            "convergence_ratio": ratio, "convergence": klass}
     return out
+
+
+def _finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x)
 
 
 def _f(x, fmt="{:.2f}"):
@@ -547,12 +656,14 @@ def _f(x, fmt="{:.2f}"):
 
 
 def rates_lines(summary):
-    lines = ["convergence (|error| against resolution):"]
+    lines = ["convergence (|error| against resolution; the values' R after Celik et al. 2008):"]
     for (case, m), s in summary.items():
         v = VALIDATION_RATES.get((case, *m))
         lines.append(f"  {case:8s} {method_label(*m):24s} fitted order {_f(s['fitted_order'])}, "
                      f"last pair {_f(s['last_pair_order'])}, Richardson "
-                     f"{_f(s['richardson_order'])}, monotone {'yes' if s['monotone'] else 'NO'}"
+                     f"{_f(s['richardson_order'])} (limit {_f(s['richardson_error'], '{:+.2%}')}), "
+                     f"|error| falls {'yes' if s['monotone'] else 'NO'}, values "
+                     f"{s['convergence']} (R {_f(s['convergence_ratio'])})"
                      + (f"; docs/validation.md: {v}" if v else ""))
     return lines
 
@@ -595,17 +706,29 @@ def write_markdown(path, rows, summary, quick=False, jobs=1, total=None, clock="
         lines += [f"## {case}: {ref['quantity']} against {ref['reference_source']} "
                   f"({ref['reference']:.5g}); resolution in {ref['resolution_unit']}", ""]
         head = "| method | " + " | ".join(f"{x}: error, {label}" for x in res) + \
-            " | fitted order | monotone |"
-        lines += [head, "|---|" + "---:|" * len(res) + "---:|---|"]
+            " | fitted order | \\|error\\| falls | values (Celik R) | Richardson limit |"
+        lines += [head, "|---|" + "---:|" * len(res) + "---:|---|---|---:|"]
         for m in _methods_of(cr):
             s = summary[case, m]
             cells = []
             for x in res:
                 rr = [r for r in cr if r["resolution"] == x and
                       (r["coupling"], r["geometry"], r["collision"]) == m]
-                cells.append(f"{rr[0]['rel_error']:+.2%}, {rr[0][key]:.1f} s" if rr else "-")
+                if not rr:
+                    cells.append("-")
+                    continue
+                place = ""
+                if _finite(rr[0].get("rel_error_face")):
+                    place = (f" ({rr[0]['rel_error_face']:+.2%} / "
+                             f"{rr[0]['rel_error_centre']:+.2%})")
+                cells.append(f"{rr[0]['rel_error']:+.2%}{place}, {rr[0][key]:.1f} s")
             lines.append(f"| {method_label(*m)} | " + " | ".join(cells) +
-                         f" | {_f(s['fitted_order'])} | {'yes' if s['monotone'] else 'no'} |")
+                         f" | {_f(s['fitted_order'])} | {'yes' if s['monotone'] else 'no'} "
+                         f"| {s['convergence']} ({_f(s['convergence_ratio'])}) "
+                         f"| {_f(s['richardson_error'], '{:+.2%}')} |")
+        if any(_finite(r.get("rel_error_face")) for r in cr):
+            lines += ["", "Errors: of the mean of the two placements, in brackets of each "
+                      "(centre line on a cell face / on a cell centre); times of one run."]
         lines += ["", "Cheapest run within an error budget (and within it at every finer "
                   "resolution of the same method):", "",
                   f"| budget | method | resolution | error | {label} | peak memory |",
@@ -618,6 +741,12 @@ def write_markdown(path, rows, summary, quick=False, jobs=1, total=None, clock="
                 lines.append(f"| {b:.1%} | {_label(r)} "
                              f"| {r['resolution']} | {r['rel_error']:+.2%} | {r[key]:.1f} s "
                              f"| {r['peak_rss_mb']:.0f} MB |")
+        lines.append("")
+    noted = [r for r in ok if r.get("note")]
+    if noted:
+        lines += ["## Notes", ""]
+        lines += [f"* {r['case']} {_label(r)} res {r['resolution']}: {r['note']}"
+                  for r in noted]
         lines.append("")
     bad = [r for r in rows if r.get("error")]
     if bad:

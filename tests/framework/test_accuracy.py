@@ -4,10 +4,11 @@ the Pareto plot are written with the expected content. No timing is asserted.
 
 The quick sweep (lbdem.accuracy.QUICK, QUICK_METHODS): the Schaefer & Turek drag case at
 4 and 8 cells per diameter (tau 0.55, diffusive scaling; imb and ib, TRT), the settling disk
-at 3, 4 and 6 cells per radius (imb BGK and TRT, ib BGK). mbb is not in it: on these grids
-its error barely moves or does not fall monotonically (see the comment at QUICK in
-framework/accuracy.py and docs/performance.md, "Accuracy against run time"). The fluid and coupling kernel
-variants are ones the other tests compile anyway.
+at Re 0.057 against Faxen's Stokes drag (Happel & Brenner 1965) at 3, 4 and 6 cells per
+radius (imb and ib, BGK; each point the mean of two placements on the grid). mbb is not in
+it: at D = 4 -> 8 its drag error barely moves (see the comment at QUICK in
+framework/accuracy.py and docs/performance.md, "Accuracy against run time"). The fluid and
+coupling kernel variants are ones the other tests compile anyway.
 """
 from __future__ import annotations
 
@@ -55,8 +56,14 @@ def test_quick_sweep_writes_csv_md_and_png(quick_run):
     assert {r["case"] for r in rows} == {"drag", "settling"}
     assert {r["collision"] for r in rows} == {"bgk", "trt"}
     assert float([r for r in rows if r["case"] == "drag"][0]["reference"]) == A.TUREK_CD
-    ref = float([r for r in rows if r["case"] == "settling"][0]["reference"])
-    assert ref == pytest.approx(5.651e-3, rel=1e-3)
+    ref = {float(r["reference"]) for r in rows if r["case"] == "settling"}
+    assert len(ref) == 1 and ref.pop() == pytest.approx(5.651e-4, rel=1e-3)
+    for r in rows:   # the settling error is the mean of the two placements' errors
+        if r["case"] == "settling":
+            e = (float(r["rel_error_face"]) + float(r["rel_error_centre"])) / 2
+            assert float(r["rel_error"]) == pytest.approx(e, rel=1e-9, abs=1e-12)
+        else:
+            assert r["rel_error_face"] == r["rel_error_centre"] == ""
     png = (out / "accuracy_pareto.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     md = (out / "accuracy.md").read_text()
@@ -78,6 +85,9 @@ def test_quick_sweep_error_falls_with_resolution_for_every_method(quick_run):
         err = [abs(float(r["rel_error"])) for r in rr]
         assert all(b < a for a, b in zip(err, err[1:])), (m, err)
         assert A.fitted_order([int(r["resolution"]) for r in rr], err) > 0.5, (m, err)
+        if len(rr) >= 3:   # and the values themselves converge monotonically (Celik 2008)
+            ratio, klass = A.convergence_class([float(r["value"]) for r in rr])
+            assert klass == "monotone", (m, ratio)
 
 
 def test_pareto_front_and_fitted_order():
@@ -102,3 +112,34 @@ def test_recommendation_needs_the_budget_at_every_finer_resolution():
     best = A.recommend(rows, "c", 0.01, s)
     assert (best["coupling"], best["resolution"]) == ("b", 8)
     assert A.recommend(rows, "c", 0.001, s) is None
+
+
+def test_convergence_class_after_celik():
+    """Celik et al. 2008: R = (u3 - u2) / (u2 - u1); 0 < R < 1 monotone, -1 < R < 0
+    oscillatory, |R| >= 1 divergent."""
+    assert A.convergence_class([1.0, 0.5, 0.25]) == (0.5, "monotone")
+    r, k = A.convergence_class([-0.57, -0.73, -0.62])     # mbb halfway, face placement
+    assert k == "oscillatory" and r == pytest.approx(-0.6875)
+    assert A.convergence_class([1.0, 2.0, 4.0])[1] == "divergent"
+    assert A.convergence_class([1.0, 2.0])[1] == "-"
+
+
+def test_settling_placements_and_their_reference():
+    """The centre line on a cell face (12 r cells) or a cell centre (12 r + 1 cells, one
+    dx wider); Faxen's velocity grows with the channel width (Happel & Brenner 1965)."""
+    for r in (3, 4, 8):
+        dx = A.RADIUS / r
+        face, centre = A.settling_width(r, "face"), A.settling_width(r, "centre")
+        assert face == pytest.approx(A.WIDTH) and centre - face == pytest.approx(dx)
+        assert (A.settling_reference(r, A.STOKES_SETTLING, "centre")
+                > A.settling_reference(r, A.STOKES_SETTLING, "face"))
+        sc = A.settling_scene(r, "imb", case=A.STOKES_SETTLING, placement="centre")
+        assert tuple(sc.raw["domain"]["cells"]) == (12 * r + 1,
+                                                    round(A.STOKES_SETTLING.height / dx))
+        assert sc.raw["particles"][0]["position"][0] == pytest.approx(centre / 2)
+        assert sc.raw["body_force"]["gravity"] == [0.0, -A.STOKES_SETTLING.gravity]
+    # the Stokes case is the validation disk at a tenth of the gravity: U scales with g
+    assert A.faxen_velocity(g=A.STOKES_SETTLING.gravity) == pytest.approx(
+        A.faxen_velocity(g=A.VALIDATION_SETTLING.gravity) / 10)
+    with pytest.raises(ValueError, match="placement"):
+        A.settling_width(4, "corner")
