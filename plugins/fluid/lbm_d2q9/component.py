@@ -216,22 +216,61 @@ class LbmD2Q9(Component):
                     f" above {self.MAX_LATTICE_SPEED}")
         dx = sim.units.dx
         where = f"cell (i={i}, j={j}) at x = {(i + 0.5) * dx:.4g} m, y = {(j + 0.5) * dx:.4g} m"
-        return f"{what} in {where}; likely cause: {self._likely_cause(sim)}"
+        return f"{what} in {where}; likely cause: {self._likely_cause(sim, i, j)}"
 
-    def _likely_cause(self, sim) -> str:
+    #: a bad cell this many cells (or one radius, if larger) from a particle's surface
+    #: blames the particles; farther away they are not named
+    NEAR_PARTICLE_CELLS = 3.0
+
+    def _likely_cause(self, sim, i: int, j: int) -> str:
+        """The known causes that fit this scene and the bad cell (i, j), most specific
+        first: BGK with a Zou-He velocity face below its stable tau (docs/stability.md,
+        measured), tau near 1/2, a high Mach number, particles near the cell."""
+        from .lattice_plan import ZOU_HE_BGK_TAU_MIN
         v = sim.lattice.values
         causes = []
+        zou_he = [f for f, spec in self.faces.items()
+                  if spec[0] == "velocity" and spec[3] == "zou_he"]
+        if v["collision"] == "bgk" and v["tau"] <= ZOU_HE_BGK_TAU_MIN and zou_he:
+            causes.append(f"BGK with the Zou-He velocity face(s) {', '.join(zou_he)} at tau = "
+                          f"{v['tau']:.4g}, unstable at tau <= {ZOU_HE_BGK_TAU_MIN} "
+                          "(fix: scheme: regularized on the face, collision: trt, or "
+                          "tau >= 0.56)")
         if v["tau"] < 0.55:
             causes.append(f"tau = {v['tau']:.4g} too close to 1/2 (fix: raise tau or refine "
                           "the grid, or use collision: trt)")
         if v["mach"] > 0.1:
             causes.append(f"Mach number {v['mach']:.2f} too high (fix: lower the speed, a finer "
                           "grid or a smaller dt)")
-        if sim.particles is not None:
-            causes.append("a particle too fast for the grid or a DEM step too long for the "
-                          "contact stiffness (fix: smaller dt, more dem.substeps)")
+        near = self._particle_near(sim, i, j)
+        if near is not None:
+            causes.append(f"particle {near} next to this cell: too fast for the grid, or a DEM "
+                          "step too long for the contact stiffness (fix: smaller dt, more "
+                          "dem.substeps)")
         return "; or ".join(causes) or ("the flow is under-resolved (fix: refine the grid or "
                                         "raise tau)")
+
+    def _particle_near(self, sim, i: int, j: int):
+        """Index of the particle whose surface is nearest to cell (i, j) if within
+        max(NEAR_PARTICLE_CELLS, its radius) cells (periodic images counted), else None."""
+        p = sim.particles
+        if p is None or len(p.x) == 0:
+            return None
+        dx = sim.units.dx
+        cx, cy = (i + 0.5) * dx, (j + 0.5) * dx
+        lx, ly = self.nx * dx, self.ny * dx
+        ddx = np.asarray(p.x, dtype=float) - cx
+        ddy = np.asarray(p.y, dtype=float) - cy
+        if self.faces["west"][0] == "periodic":
+            ddx -= lx * np.round(ddx / lx)
+        if self.faces["south"][0] == "periodic":
+            ddy -= ly * np.round(ddy / ly)
+        radius = np.asarray(p.radius, dtype=float)
+        gap = np.hypot(ddx, ddy) - radius
+        k = int(np.argmin(gap))
+        if gap[k] <= max(self.NEAR_PARTICLE_CELLS * dx, radius[k]):
+            return k
+        return None
 
     # -- reporting ---------------------------------------------------------
     def diagnostics(self, sim) -> dict:
