@@ -409,10 +409,15 @@ RESOLUTION_UNIT = {"drag": "cells per diameter", "settling": "cells per radius"}
 QUANTITY = {"drag": "C_D", "settling": "terminal velocity [m/s]"}
 # what docs/validation.md states for the same cases
 VALIDATION_RATES = {
-    ("settling", "imb", "sector_triangle", "bgk"): "order 1.75 (Richardson, r = 5/10/20)",
-    ("settling", "mbb", "halfway", "bgk"): "no order (differences do not shrink on 5/10/20)",
-    ("settling", "mbb", "bouzidi_linear", "bgk"): "order 1.84 (Richardson, r = 5/10/20)",
-    ("settling", "ib", "-", "bgk"): "no order (second difference changes sign on 5/10/20)",
+    # its section "Settling at Re 0.057" (from this sweep's settling runs, r = 4/6/8)
+    ("settling", "imb", "sector_triangle", "bgk"): "Richardson order 1.97, limit +0.21 %",
+    ("settling", "mbb", "halfway", "bgk"): "Richardson order 2.13, limit -0.19 % (placement "
+                                           "mean; on a cell face alone not monotone)",
+    ("settling", "mbb", "bouzidi_linear", "bgk"): "Richardson order 2.07, limit +0.00 %",
+    ("settling", "ib", "-", "bgk"): "values converge (order 2.66, limit +0.40 %); the error "
+                                    "changes sign between r = 4 and 6, +0.29 % at r = 12",
+    ("settling", "ib", "-", "trt"): "values converge (order 2.30, limit +0.32 %); the error "
+                                    "changes sign between r = 6 and 8",
     ("drag", "imb", "sector_triangle", "trt"): "error order 1.14, 1.44 (D = 8/16/32)",
     ("drag", "mbb", "halfway", "trt"): "error order 1.32, 1.90 (D = 8/16/32)",
     ("drag", "mbb", "bouzidi_linear", "trt"): "error order 1.74, 1.76 (D = 8/16/32)",
@@ -671,17 +676,31 @@ def rates_lines(summary):
 BUDGETS = (0.05, 0.02, 0.01, 0.005, 0.002)
 
 
+def run_error(row) -> float:
+    """The |error| one run of this method may give: the largest of the mean's and of
+    each placement's (settling), the |error| itself where there are no placements."""
+    errs = [row["rel_error"]] + [row.get(k) for k in ("rel_error_face", "rel_error_centre")]
+    return max(abs(e) for e in errs if _finite(e))
+
+
 def recommend(rows, case, budget, summary, clock="cpu"):
-    """Cheapest run of ``case`` whose |error| is within ``budget`` there and at every finer
-    resolution of the same method in the sweep (so not a lucky zero crossing); None if none."""
+    """Cheapest run of ``case`` whose error (:func:`run_error`: at both placements of a
+    settling run) is within ``budget`` there and at every finer resolution of the same
+    method in the sweep, and whose method's Richardson limit (where the three finest
+    values give one) is within it too: so neither a lucky zero crossing at some
+    resolution nor one at the finest; None if none."""
     best = None
-    for r in _ok(rows):
+    ok = _ok(rows)
+    for r in ok:
         if r["case"] != case:
             continue
         m = (r["coupling"], r["geometry"], r["collision"])
-        s = summary[case, m]
-        finer = [abs(e) for res, e in zip(s["resolutions"], s["errors"])
-                 if res >= r["resolution"]]
+        limit = summary[case, m].get("richardson_error")
+        if _finite(limit) and abs(limit) > budget:
+            continue
+        finer = [run_error(x) for x in ok if x["case"] == case and
+                 (x["coupling"], x["geometry"], x["collision"]) == m and
+                 x["resolution"] >= r["resolution"]]
         key = CLOCKS[clock][0]
         if max(finer) <= budget and (best is None or r[key] < best[key]):
             best = r
@@ -730,7 +749,8 @@ def write_markdown(path, rows, summary, quick=False, jobs=1, total=None, clock="
             lines += ["", "Errors: of the mean of the two placements, in brackets of each "
                       "(centre line on a cell face / on a cell centre); times of one run."]
         lines += ["", "Cheapest run within an error budget (and within it at every finer "
-                  "resolution of the same method):", "",
+                  "resolution of the same method, settling: at both placements; and the "
+                  "method's Richardson limit within it):", "",
                   f"| budget | method | resolution | error | {label} | peak memory |",
                   "|---:|---|---:|---:|---:|---:|"]
         for b in BUDGETS:
@@ -789,12 +809,12 @@ def plot_pareto(path, rows, clock="cpu"):
             if not rr:
                 continue
             col = cmap(k % 20)
-            ax.plot([r[key] for r in rr], [abs(r["rel_error"]) for r in rr], "-", lw=0.7,
+            ax.plot([r[key] for r in rr], [run_error(r) for r in rr], "-", lw=0.7,
                     color=col, alpha=0.6)
-            ax.plot([r[key] for r in rr], [abs(r["rel_error"]) for r in rr],
+            ax.plot([r[key] for r in rr], [run_error(r) for r in rr],
                     markers[k % len(markers)], color=col,
                     mfc=col if m[2] == "bgk" else "none", label=method_label(*m))
-        pts = [(r[key], abs(r["rel_error"])) for r in cr]
+        pts = [(r[key], run_error(r)) for r in cr]
         fr = pareto_front(pts)
         fx = [pts[i][0] for i in fr]
         fy = [pts[i][1] for i in fr]
@@ -802,7 +822,9 @@ def plot_pareto(path, rows, clock="cpu"):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(f"{label} [s] (one thread)")
-        ax.set_ylabel(f"|relative error| of {cr[0]['quantity']}")
+        ax.set_ylabel(f"|relative error| of {cr[0]['quantity']}"
+                      + (" (the worse placement)" if any(_finite(r.get("rel_error_face"))
+                                                         for r in cr) else ""))
         ax.set_title(f"{case}: vs {cr[0]['reference_source'].split(':')[0].split(',')[0]}"
                      f" ({', '.join(str(x) for x in sorted({r['resolution'] for r in cr}))} "
                      f"{cr[0]['resolution_unit']})", fontsize=9)

@@ -143,3 +143,33 @@ def test_settling_placements_and_their_reference():
         A.faxen_velocity(g=A.VALIDATION_SETTLING.gravity) / 10)
     with pytest.raises(ValueError, match="placement"):
         A.settling_width(4, "corner")
+
+
+def test_recommendation_needs_the_budget_at_both_placements():
+    """A settling run whose placement mean is within the budget but one placement is not
+    (mbb/halfway: -0.83 % and +1.08 % around a mean of +0.13 %) is not picked for 0.5 %."""
+    def row(m, res, mean, face, centre, cpu):
+        return {"case": "settling", "coupling": m, "geometry": "-", "collision": "bgk",
+                "resolution": res, "rel_error": mean, "rel_error_face": face,
+                "rel_error_centre": centre, "cpu_s": cpu, "wall_s": cpu, "value": 1 + mean,
+                "error": ""}
+    rows = [row("halfway", 8, 0.0013, -0.0083, 0.0108, 1.0),
+            row("smooth", 8, 0.0040, 0.0039, 0.0041, 2.0)]
+    assert A.run_error(rows[0]) == pytest.approx(0.0108)
+    s = A.analyse(rows)
+    assert A.recommend(rows, "settling", 0.005, s)["coupling"] == "smooth"
+    assert A.recommend(rows, "settling", 0.02, s)["coupling"] == "halfway"
+
+
+def test_recommendation_needs_the_richardson_limit_in_the_budget():
+    """A method whose finest run sits on its zero crossing (ib TRT settling: -1.14, -0.25,
+    +0.03 %, values converging to +0.32 %) is not picked for a budget below its limit."""
+    def row(m, res, err, cpu):
+        return {"case": "c", "coupling": m, "geometry": "-", "collision": "trt",
+                "resolution": res, "rel_error": err, "cpu_s": cpu, "wall_s": cpu,
+                "value": 1 + err, "reference": 1.0, "error": ""}
+    rows = [row("ib", 4, -0.0114, 1.0), row("ib", 6, -0.0025, 2.0), row("ib", 8, 0.0003, 3.0)]
+    s = A.analyse(rows)
+    assert s["c", ("ib", "-", "trt")]["richardson_error"] > 0.002
+    assert A.recommend(rows, "c", 0.002, s) is None
+    assert A.recommend(rows, "c", 0.005, s)["resolution"] == 6
