@@ -415,7 +415,8 @@ VALIDATION_RATES = {
                                            "mean; on a cell face alone not monotone)",
     ("settling", "mbb", "bouzidi_linear", "bgk"): "Richardson order 2.07, limit +0.00 %",
     ("settling", "ib", "-", "bgk"): "values converge (order 2.66, limit +0.40 %); the error "
-                                    "changes sign between r = 4 and 6, +0.29 % at r = 12",
+                                    "changes sign between r = 4 and 6, then +0.29 % at r = 12 "
+                                    "and +0.27 % at 16",
     ("settling", "ib", "-", "trt"): "values converge (order 2.30, limit +0.32 %); the error "
                                     "changes sign between r = 6 and 8",
     ("drag", "imb", "sector_triangle", "trt"): "error order 1.14, 1.44 (D = 8/16/32)",
