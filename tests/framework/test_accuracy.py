@@ -83,6 +83,8 @@ def test_quick_sweep_error_falls_with_resolution_for_every_method(quick_run):
                     key=lambda r: int(r["resolution"]))
         assert len(rr) >= 2
         err = [abs(float(r["rel_error"])) for r in rr]
+        # (ib's settling error at r = 3, 4, 6, -1.6, -0.65, +0.04 %, falls onto its zero
+        # crossing near r = 6: docs/validation.md, "Settling at Re 0.057")
         assert all(b < a for a, b in zip(err, err[1:])), (m, err)
         assert A.fitted_order([int(r["resolution"]) for r in rr], err) > 0.5, (m, err)
         if len(rr) >= 3:   # and the values themselves converge monotonically (Celik 2008)
