@@ -687,17 +687,19 @@ def run_error(row) -> float:
 def recommend(rows, case, budget, summary, clock="cpu"):
     """Cheapest run of ``case`` whose error (:func:`run_error`: at both placements of a
     settling run) is within ``budget`` there and at every finer resolution of the same
-    method in the sweep, and whose method's Richardson limit (where the three finest
-    values give one) is within it too: so neither a lucky zero crossing at some
-    resolution nor one at the finest; None if none."""
+    method in the sweep, and, if the method's error changes sign over the sweep, whose
+    Richardson limit (where the three finest values give one) is within it too: so
+    neither a lucky zero crossing at some resolution nor one at the finest; None if
+    none."""
     best = None
     ok = _ok(rows)
     for r in ok:
         if r["case"] != case:
             continue
         m = (r["coupling"], r["geometry"], r["collision"])
-        limit = summary[case, m].get("richardson_error")
-        if _finite(limit) and abs(limit) > budget:
+        sm = summary[case, m]
+        limit = sm.get("richardson_error")
+        if sm.get("sign_change") and _finite(limit) and abs(limit) > budget:
             continue
         finer = [run_error(x) for x in ok if x["case"] == case and
                  (x["coupling"], x["geometry"], x["collision"]) == m and
@@ -750,8 +752,8 @@ def write_markdown(path, rows, summary, quick=False, jobs=1, total=None, clock="
             lines += ["", "Errors: of the mean of the two placements, in brackets of each "
                       "(centre line on a cell face / on a cell centre); times of one run."]
         lines += ["", "Cheapest run within an error budget (and within it at every finer "
-                  "resolution of the same method, settling: at both placements; and the "
-                  "method's Richardson limit within it):", "",
+                  "resolution of the same method, settling: at both placements; and, "
+                  "for a method whose error changes sign, its Richardson limit):", "",
                   f"| budget | method | resolution | error | {label} | peak memory |",
                   "|---:|---|---:|---:|---:|---:|"]
         for b in BUDGETS:
@@ -795,6 +797,7 @@ def plot_pareto(path, rows, clock="cpu"):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
     ok = [r for r in _ok(rows) if abs(r["rel_error"]) > 0]
     cases = list(dict.fromkeys(r["case"] for r in ok))
     methods = _methods_of(ok)
@@ -822,6 +825,11 @@ def plot_pareto(path, rows, clock="cpu"):
         ax.step(fx, fy, where="post", color="k", lw=1.5, label="Pareto front")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        # ticks at 1, 2, 5 per decade, plain numbers (a span under two decades otherwise
+        # gets crowded minor labels)
+        ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(f"{label} [s] (one thread)")
         ax.set_ylabel(f"|relative error| of {cr[0]['quantity']}"
                       + (" (the worse placement)" if any(_finite(r.get("rel_error_face"))
