@@ -205,18 +205,17 @@ class CouplingBase(Component):
         self.force = force
         self.torque = torque
         p = self.p
-        self.si_factors()
-        np.multiply(force[:, 0], self._fsi, out=p.hfx)
-        np.multiply(force[:, 1], self._fsi, out=p.hfy)
-        np.multiply(torque, self._tsi, out=p.htorque)
+        fsi, tsi = self.si_factors()
         h = self._history
+        row = _NO_ROW
         if h is not None:
             k = self._nhist
             if k == h.shape[0]:
                 h = self._history = np.concatenate([h, np.empty_like(h)])
-            h[k, :2 * self.n] = force.ravel()
-            h[k, 2 * self.n:] = torque
+            row = h[k]
             self._nhist = k + 1
+        # SI values and the history row (force.ravel(), torque) in one call
+        publish_si(force, torque, fsi, tsi, p.hfx, p.hfy, p.htorque, row)
         self.steps += 1
 
     def move_prescribed(self, sim) -> None:
@@ -304,6 +303,26 @@ def drift(x, y, theta, vx, vy, omega, dt):
         x[i] = x[i] + vx[i] * dt
         y[i] = y[i] + vy[i] * dt
         theta[i] = theta[i] + omega[i] * dt
+
+
+@njit(cache=True, nogil=True)
+def publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row):
+    """``hfx, hfy, htorque = F * fsi, T * tsi`` (SI) and, when ``hist_row`` is not
+    empty, the history row ``(F.ravel(), T)`` (:meth:`CouplingBase.publish`; NumPy twin
+    ``imb.reference.publish_si_reference``)."""
+    n = T.shape[0]
+    for i in range(n):
+        hfx[i] = F[i, 0] * fsi
+        hfy[i] = F[i, 1] * fsi
+        htorque[i] = T[i] * tsi
+    if hist_row.shape[0]:
+        for i in range(n):
+            hist_row[2 * i] = F[i, 0]
+            hist_row[2 * i + 1] = F[i, 1]
+            hist_row[2 * n + i] = T[i]
+
+
+_NO_ROW = np.empty(0)
 
 
 def drift_reference(x, y, theta, vx, vy, omega, dt):

@@ -312,18 +312,38 @@ def clear_field(field, unodes, nu, nx):
         field[1, y, x] = 0.0
 
 
+@njit(cache=True, nogil=True)
 def markers(X, Y, TH, R, U, V, W, spacing):
-    """Marker positions, desired velocities, areas and owners (NumPy, once per step)."""
-    counts = np.maximum(8, np.ceil(2.0 * np.pi * R / spacing)).astype(np.int64)
-    mp = np.repeat(np.arange(X.size, dtype=np.int64), counts)
-    start = np.concatenate([[0], np.cumsum(counts)])
-    k = np.arange(mp.size) - start[mp]
-    ang = TH[mp] + 2.0 * np.pi * k / counts[mp]
-    c, s = np.cos(ang), np.sin(ang)
-    r = R[mp]
-    mx = X[mp] + r * c
-    my = Y[mp] + r * s
-    ud = U[mp] - W[mp] * r * s
-    vd = V[mp] + W[mp] * r * c
-    dv = 2.0 * np.pi * r / counts[mp]
+    """Marker positions, desired velocities (rigid motion), areas and owners: max(8,
+    ceil(2 pi R / spacing)) markers evenly on each circle of radius R from angle TH
+    (Uhlmann 2005's Lagrangian points; NumPy twin: reference.markers_reference; was
+    NumPy here, 20 array operations per step)."""
+    n = X.size
+    counts = np.empty(n, np.int64)
+    total = 0
+    for p in range(n):
+        counts[p] = max(8, int(math.ceil(2.0 * math.pi * R[p] / spacing)))
+        total += counts[p]
+    mx = np.empty(total)
+    my = np.empty(total)
+    ud = np.empty(total)
+    vd = np.empty(total)
+    dv = np.empty(total)
+    mp = np.empty(total, np.int64)
+    m = 0
+    for p in range(n):
+        cp = counts[p]
+        r = R[p]
+        area = 2.0 * math.pi * r / cp
+        for k in range(cp):
+            ang = TH[p] + 2.0 * math.pi * k / cp
+            c = math.cos(ang)
+            s = math.sin(ang)
+            mx[m] = X[p] + r * c
+            my[m] = Y[p] + r * s
+            ud[m] = U[p] - W[p] * r * s
+            vd[m] = V[p] + W[p] * r * c
+            dv[m] = area
+            mp[m] = p
+            m += 1
     return mx, my, ud, vd, dv, mp

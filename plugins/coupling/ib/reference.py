@@ -14,6 +14,20 @@ import numpy as np
 from lbdem.plugins.fluid.lbm_d2q9.reference import ReferenceLBM, moments
 
 
+def markers_reference(X, Y, TH, R, U, V, W, spacing):
+    """NumPy twin of kernels.markers: marker positions, desired velocities, areas and
+    owners, max(8, ceil(2 pi R / spacing)) markers per circle."""
+    counts = np.maximum(8, np.ceil(2.0 * np.pi * R / spacing)).astype(np.int64)
+    mp = np.repeat(np.arange(X.size, dtype=np.int64), counts)
+    start = np.concatenate([[0], np.cumsum(counts)])
+    k = np.arange(mp.size) - start[mp]
+    ang = TH[mp] + 2.0 * np.pi * k / counts[mp]
+    c, s = np.cos(ang), np.sin(ang)
+    r = R[mp]
+    return (X[mp] + r * c, Y[mp] + r * s, U[mp] - W[mp] * r * s, V[mp] + W[mp] * r * c,
+            2.0 * np.pi * r / counts[mp], mp)
+
+
 def phi_reference(r, kernel):
     a = np.abs(np.asarray(r, dtype=np.float64))
     if kernel == "peskin2":

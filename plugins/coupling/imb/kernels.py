@@ -61,6 +61,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from lbdem.plugins.coupling.common import publish_si  # noqa: F401 (used by _publish)
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
 from lbdem.plugins.solid_fraction import common as _sf_common
@@ -1271,18 +1272,5 @@ def lattice_state(x, y, vx, vy, omega, radius, inv_dx, k, dt, out, nx, ny, px, p
     return boxes_disjoint(out[0], out[1], out[5], nx, ny, px, py)
 
 
-@njit(cache=True, nogil=True)
-def publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row):
-    """``hfx, hfy, htorque = F * fsi, T * tsi`` (SI) and, when ``hist_row`` is not
-    empty, the history row ``(F.ravel(), T)`` (``CouplingBase.publish``)."""
-    n = T.shape[0]
-    for i in range(n):
-        hfx[i] = F[i, 0] * fsi
-        hfy[i] = F[i, 1] * fsi
-        htorque[i] = T[i] * tsi
-    if hist_row.shape[0]:
-        for i in range(n):
-            hist_row[2 * i] = F[i, 0]
-            hist_row[2 * i + 1] = F[i, 1]
-            hist_row[2 * n + i] = T[i]
+# publish_si: the coupling base's (plugins/coupling/common.py), re-exported here
 

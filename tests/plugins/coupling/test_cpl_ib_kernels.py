@@ -97,3 +97,27 @@ def test_multi_direct_forcing_reduces_slip():
         c = coupling_of(sim)
         errs.append(c.noslip_error / c.slip_unforced)
     assert errs[0] > errs[1] > errs[2]
+
+
+def test_markers_kernel_matches_its_numpy_twin():
+    """kernels.markers (numba) against reference.markers_reference: marker counts per
+    circle max(8, ceil(2 pi R / spacing)), positions, rigid-motion velocities, areas and
+    owners, for tiny, ordinary and large radii, spinning and at rest, two spacings."""
+    from lbdem.plugins.coupling.ib.reference import markers_reference
+    rng = np.random.default_rng(7)
+    for spacing in (1.0, 0.7):
+        n = 5
+        R = np.array([0.5, 1.3, 4.6, 20.0, 37.2])
+        args = (rng.uniform(0, 50, n), rng.uniform(0, 50, n), rng.uniform(-3, 3, n), R,
+                rng.uniform(-0.05, 0.05, n), rng.uniform(-0.05, 0.05, n),
+                np.array([0.0, 0.01, -0.004, 0.0, 0.002]))
+        got = K.markers(*args, spacing)
+        want = markers_reference(*args, spacing)
+        np.testing.assert_array_equal(got[5], want[5])
+        counts = np.bincount(got[5], minlength=n)
+        np.testing.assert_array_equal(counts, np.maximum(8, np.ceil(2 * np.pi * R / spacing)))
+        for a, b in zip(got[:5], want[:5]):
+            np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-13)
+        # the areas of a circle's markers add up to its circumference
+        np.testing.assert_allclose(np.bincount(got[5], weights=got[4]), 2 * np.pi * R,
+                                   rtol=1e-14)
