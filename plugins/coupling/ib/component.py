@@ -84,8 +84,11 @@ class Ib(CouplingBase):
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
         self._stencil = None
+        self._cap = -1
         if self.n:
             lp = self.lattice_particles()
+            self._buffers(int(K.marker_count(np.maximum(lp[5] - cfg.retraction, 0.5),
+                                             cfg.marker_spacing)))
             self._uprev = (lp[2].copy(), lp[3].copy(), lp[4].copy())
             rho_f = float(sim.scene.components["fluid"][1].density)
             light = (self.p.flag == FREE) & (self.p.density < LIGHT_WARN * rho_f)
@@ -95,16 +98,40 @@ class Ib(CouplingBase):
                               f"< {LIGHT_WARN}: the ib coupling's explicit internal-mass "
                               "correction may go unstable (Uhlmann 2005)", stacklevel=2)
 
+    def _buffers(self, nm):
+        """The per-step work arrays for ``nm`` markers, kept between steps and grown
+        when a step needs more (a NumPy allocation per array per step cost more than
+        the kernels that fill them)."""
+        if nm <= self._cap:
+            return
+        nm = nm + nm // 4 + 8
+        S = self.width * self.width
+        self._cap = nm
+        self._mk = tuple(np.empty(nm) for _ in range(5)) + (np.empty(nm, np.int64),)
+        self._st = (np.empty((nm, S), np.int64), np.empty((nm, S)))
+        # two node lists: with a force field, the previous step's nodes are cleared
+        # after the new ones are known
+        self._un = (np.empty(nm * S, np.int64), np.empty(nm * S, np.int64))
+        self._work = tuple(np.empty(nm * S) for _ in range(5)) + (np.empty(nm), np.empty(nm))
+        if self.override:
+            self._rd = np.empty((nm * S, 9), np.int64)
+            self._wr = np.empty((nm * S, 9), np.int64)
+            self._corr = np.empty((nm * S, 9))
+            self._status = np.empty(nm * S, np.int8)
+            self._buf = np.empty((nm * S, 9))
+        self._stencil = None
+
     def _geometry(self, lp):
         X, Y, U, V, W, R = lp
         th = self.p.theta
         rm = np.maximum(R - self.config.retraction, 0.5)
-        mx, my, ud, vd, dv, mp = K.markers(X, Y, th, rm, U, V, W, self.config.marker_spacing)
-        nm = mx.size
-        S = self.width * self.width
-        st_node = np.empty((nm, S), np.int64)
-        st_w = np.empty((nm, S))
-        unodes = np.empty(nm * S, np.int64)
+        nm = K.markers_into(X, Y, th, rm, U, V, W, self.config.marker_spacing, *self._mk)
+        if nm < 0:
+            self._buffers(-nm)
+            return self._geometry(lp)
+        mx, my, ud, vd, dv, mp = (a[:nm] for a in self._mk)
+        st_node, st_w = (a[:nm] for a in self._st)
+        unodes = self._un[0] if self.unodes is not self._un[0] else self._un[1]
         nu = K.stencils(mx, my, nm, self.width, self.nx, self.ny, self.periodic[0],
                         self.periodic[1], self.mark, unodes, st_node, st_w)
         return mx, my, ud, vd, dv, mp, st_node, st_w, unodes, nu
@@ -126,15 +153,8 @@ class Ib(CouplingBase):
                 self._stencil = geo
         mx, my, ud, vd, dv, mp, st_node, st_w, unodes, nu = geo
         st = self.st
-        rho = np.empty(nu)
-        jx = np.empty(nu)
-        jy = np.empty(nu)
+        rho, jx, jy, fxn, fyn, Fx, Fy = self._work
         if self.override:
-            self._rd = np.empty((nu, 9), np.int64)
-            self._wr = np.empty((nu, 9), np.int64)
-            self._corr = np.empty((nu, 9))
-            self._status = np.empty(nu, np.int8)
-            self._buf = np.empty((nu, 9))
             res = K.gather_support(self.fluid.f.reshape(-1), p, unodes, nu, st.nx, st.ny,
                                    st.nya, st.nxa, st.kind, st.rd, st.wr, st.corr, st.zh_type,
                                    self._rd, self._wr, self._corr, self._status, self._buf,
@@ -151,10 +171,6 @@ class Ib(CouplingBase):
                 "velocity/pressure faces")
         par = self.fluid.par
         nm = mx.size
-        fxn = np.empty(nu)
-        fyn = np.empty(nu)
-        Fx = np.empty(nm)
-        Fy = np.empty(nm)
         err, slip0 = K.direct_forcing(st_node, st_w, nm, self.width ** 2, nu, rho, jx, jy,
                                       float(par[4]), float(par[5]), float(par[6]), ud, vd, dv,
                                       self.config.iterations, fxn, fyn, Fx, Fy)
