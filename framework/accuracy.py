@@ -221,9 +221,9 @@ VALIDATION_SETTLING = SettlingCase("validation", 9.8, 1.8e-3, 1.8e-3 - 1.5e-4, 0
 #: first inertial correction to the Stokes drag is O(Re^2)), in a box six widths tall
 #: with the disk starting at mid-height (a Stokes disturbance in a channel decays as
 #: exp(-4.2 y / W): 3e-6 at 3 W), averaged over 0.20-0.35 s. Measured (imb, r = 4): the
-#: speed stays within 0.05 % of the window's mean from 0.22 s on; in the validation box,
-#: starting near the lid, the same disk is still 10 % below that plateau at 0.09 s and
-#: 0.8 % at 0.3 s. The convergence of the sweep's methods towards Faxen's velocity is
+#: speed stays within 0.05 % of the window's mean from 0.22 s on; at this gravity in the
+#: validation box, starting near the lid, it is still 10 % below that plateau at 0.09 s
+#: and 0.8 % at 0.3 s. The convergence of the sweep's methods towards Faxen's velocity is
 #: in docs/validation.md.
 STOKES_SETTLING = SettlingCase("stokes", 0.98, 3.6e-3, 1.8e-3, 0.20, 0.35)
 #: where the centre line falls on the grid: a cell face (the channel an even number of
