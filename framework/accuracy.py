@@ -401,7 +401,7 @@ FULL = {"drag": (8, 16, 32), "settling": (4, 6, 8)}
 # its error barely moves (Bouzidi links, TRT: 2.70 %, 2.48 %: D = 4 is below its asymptotic
 # range; the full sweep's 8/16/32 fall monotonically). The quick settling runs are BGK
 # (each point is two runs; TRT is in the quick drag runs).
-QUICK = {"drag": (4, 8), "settling": (3, 4, 6)}
+QUICK = {"drag": (4, 8), "settling": (3, 4, 5)}
 QUICK_METHODS = {"drag": (("imb", "sector_triangle", "trt"), ("ib", "-", "trt")),
                  "settling": (("imb", "sector_triangle", "bgk"), ("ib", "-", "bgk"))}
 DRAG_TOL = 1e-7            # relative change of the drag per 1000 steps that ends a drag run
@@ -850,7 +850,7 @@ def plot_pareto(path, rows, clock="cpu"):
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true",
-                   help="tiny grids (drag D = 4, 8; settling r = 3, 4, 6) and a few methods")
+                   help="tiny grids (drag D = 4, 8; settling r = 3, 4, 5) and a few methods")
     p.add_argument("--jobs", type=int, default=1,
                    help="runs at a time (each a one-thread process; >1 makes the timings "
                    "share the cores)")

@@ -4,7 +4,7 @@ the Pareto plot are written with the expected content. No timing is asserted.
 
 The quick sweep (lbdem.accuracy.QUICK, QUICK_METHODS): the Schaefer & Turek drag case at
 4 and 8 cells per diameter (tau 0.55, diffusive scaling; imb and ib, TRT), the settling disk
-at Re 0.057 against Faxen's Stokes drag (Happel & Brenner 1965) at 3, 4 and 6 cells per
+at Re 0.057 against Faxen's Stokes drag (Happel & Brenner 1965) at 3, 4 and 5 cells per
 radius (imb and ib, BGK; each point the mean of two placements on the grid). mbb is not in
 it: at D = 4 -> 8 its drag error barely moves (see the comment at QUICK in
 framework/accuracy.py and docs/performance.md, "Accuracy against run time"). The fluid and
@@ -83,7 +83,7 @@ def test_quick_sweep_error_falls_with_resolution_for_every_method(quick_run):
                     key=lambda r: int(r["resolution"]))
         assert len(rr) >= 2
         err = [abs(float(r["rel_error"])) for r in rr]
-        # (ib's settling error at r = 3, 4, 6, -1.6, -0.65, +0.04 %, falls onto its zero
+        # (ib's settling error at r = 3, 4, 5, -1.6, -0.65, -0.20 %, stays short of its zero
         # crossing near r = 6: docs/validation.md, "Settling at Re 0.057")
         assert all(b < a for a, b in zip(err, err[1:])), (m, err)
         assert A.fitted_order([int(r["resolution"]) for r in rr], err) > 0.5, (m, err)
