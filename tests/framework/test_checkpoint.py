@@ -109,6 +109,7 @@ def test_interrupted_checkpoint_keeps_the_previous_one(tmp_path, monkeypatch):
 
 
 @pytest.mark.filterwarnings("ignore:tau = 0.5001")
+@pytest.mark.filterwarnings("ignore:.*Zou-He velocity face with BGK")
 def test_divergence_stops_with_message_and_checkpoint(tmp_path, cli):
     """tau = 0.5001 with an inflow: the guard stops the run, names step, cell, cause
     and fix, exits with code 2 without a traceback, and saves the last good state."""
@@ -131,6 +132,7 @@ def test_divergence_stops_with_message_and_checkpoint(tmp_path, cli):
 
 
 @pytest.mark.filterwarnings("ignore:tau = 0.5001")
+@pytest.mark.filterwarnings("ignore:.*Zou-He velocity face with BGK")
 def test_no_silent_nan_in_api(tmp_path):
     sim = lbdem.Simulation(lbdem.load_scene(UNSTABLE))
     with pytest.raises(lbdem.DivergenceError, match="diverged"):
