@@ -110,11 +110,42 @@ def cell_slots(cells, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_typ
                 wr[k, q] = wr_t[parity, kk, q]
                 corr[k, q] = corr_t[kk, q]
             continue
+        # an ordinary bulk cell: the AA rule of slot_of, written out for the cell so that
+        # its kind is read once (rd, wr and kind are all int64 arrays: the compiler
+        # cannot hoist the per-slot load of kind[y, x] past the stores)
         status[k] = STATUS_OK
-        for q in range(9):
-            rd[k, q] = slot_of(q, y, x, parity, True, nx, ny, nya, nxa, kind, rd_t, wr_t)
-            wr[k, q] = slot_of(q, y, x, parity, False, nx, ny, nya, nxa, kind, rd_t, wr_t)
-            corr[k, q] = 0.0
+        pl = nya * nxa
+        if parity == 0:
+            b = y * nxa + x
+            for q in range(9):
+                rd[k, q] = q * pl + b
+                wr[k, q] = OPPOSITE[q] * pl + b
+                corr[k, q] = 0.0
+        else:
+            for q in range(9):
+                ys = y - CY[q]
+                xs = x - CX[q]
+                yd = y + CY[q]
+                xd = x + CX[q]
+                if ys < 0:
+                    ys += ny
+                elif ys >= ny:
+                    ys -= ny
+                if xs < 0:
+                    xs += nx
+                elif xs >= nx:
+                    xs -= nx
+                if yd < 0:
+                    yd += ny
+                elif yd >= ny:
+                    yd -= ny
+                if xd < 0:
+                    xd += nx
+                elif xd >= nx:
+                    xd -= nx
+                rd[k, q] = OPPOSITE[q] * pl + ys * nxa + xs
+                wr[k, q] = q * pl + yd * nxa + xd
+                corr[k, q] = 0.0
 
 
 def cell_slots_reference(cells, parity, tables, shape):
