@@ -52,6 +52,16 @@ STATUS_SOLID = 2
 
 
 @njit(cache=True, inline="always")
+def _wrap(i, n):
+    """``i`` moved into ``[0, n)`` for a neighbour at most one cell outside."""
+    if i < 0:
+        return i + n
+    if i >= n:
+        return i - n
+    return i
+
+
+@njit(cache=True, inline="always")
 def slot_of(q, y, x, parity, read, nx, ny, nya, nxa, kind, rd_t, wr_t):
     """Flat slot index of cell (y, x)'s incoming (``read``) or outgoing
     population ``q`` for ``parity`` (``-1`` at solid nodes and for Zou-He
@@ -74,15 +84,7 @@ def slot_of(q, y, x, parity, read, nx, ny, nya, nxa, kind, rd_t, wr_t):
         ys = y + CY[q]
         xs = x + CX[q]
         qq = q
-    if ys < 0:
-        ys += ny
-    elif ys >= ny:
-        ys -= ny
-    if xs < 0:
-        xs += nx
-    elif xs >= nx:
-        xs -= nx
-    return (qq * nya + ys) * nxa + xs
+    return (qq * nya + _wrap(ys, ny)) * nxa + _wrap(xs, nx)
 
 
 @njit(cache=True)
@@ -123,28 +125,9 @@ def cell_slots(cells, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_typ
                 corr[k, q] = 0.0
         else:
             for q in range(9):
-                ys = y - CY[q]
-                xs = x - CX[q]
-                yd = y + CY[q]
-                xd = x + CX[q]
-                if ys < 0:
-                    ys += ny
-                elif ys >= ny:
-                    ys -= ny
-                if xs < 0:
-                    xs += nx
-                elif xs >= nx:
-                    xs -= nx
-                if yd < 0:
-                    yd += ny
-                elif yd >= ny:
-                    yd -= ny
-                if xd < 0:
-                    xd += nx
-                elif xd >= nx:
-                    xd -= nx
-                rd[k, q] = OPPOSITE[q] * pl + ys * nxa + xs
-                wr[k, q] = q * pl + yd * nxa + xd
+                rd[k, q] = (OPPOSITE[q] * pl + _wrap(y - CY[q], ny) * nxa
+                            + _wrap(x - CX[q], nx))
+                wr[k, q] = q * pl + _wrap(y + CY[q], ny) * nxa + _wrap(x + CX[q], nx)
                 corr[k, q] = 0.0
 
 
