@@ -312,20 +312,26 @@ def clear_field(field, unodes, nu, nx):
         field[1, y, x] = 0.0
 
 
+@njit(cache=True, inline="always")
+def _markers_on(r, spacing):
+    """Markers on a circle of radius ``r``: max(8, ceil(2 pi r / spacing))."""
+    return max(8, int(math.ceil(2.0 * math.pi * r / spacing)))
+
+
 @njit(cache=True, nogil=True)
 def marker_count(R, spacing):
-    """Markers of all circles: sum of max(8, ceil(2 pi R / spacing))."""
+    """Markers of all circles."""
     total = 0
     for p in range(R.size):
-        total += max(8, int(math.ceil(2.0 * math.pi * R[p] / spacing)))
+        total += _markers_on(R[p], spacing)
     return total
 
 
 @njit(cache=True, nogil=True)
 def markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp):
     """Marker positions, desired velocities (rigid motion), areas and owners into the
-    given arrays: max(8, ceil(2 pi R / spacing)) markers evenly on each circle of radius
-    R from angle TH (Uhlmann 2005's Lagrangian points; NumPy twin:
+    given arrays: :func:`_markers_on` markers evenly on each circle of radius R from
+    angle TH (Uhlmann 2005's Lagrangian points; NumPy twin:
     reference.markers_reference). Returns the number of markers, or minus it when the
     arrays are too short (nothing written)."""
     total = marker_count(R, spacing)
@@ -333,7 +339,7 @@ def markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp):
         return -total
     m = 0
     for p in range(X.size):
-        cp = max(8, int(math.ceil(2.0 * math.pi * R[p] / spacing)))
+        cp = _markers_on(R[p], spacing)
         r = R[p]
         area = 2.0 * math.pi * r / cp
         for k in range(cp):
@@ -348,17 +354,3 @@ def markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp):
             mp[m] = p
             m += 1
     return total
-
-
-@njit(cache=True, nogil=True)
-def markers(X, Y, TH, R, U, V, W, spacing):
-    """:func:`markers_into` on new arrays: ``(mx, my, ud, vd, dv, mp)``."""
-    total = marker_count(R, spacing)
-    mx = np.empty(total)
-    my = np.empty(total)
-    ud = np.empty(total)
-    vd = np.empty(total)
-    dv = np.empty(total)
-    mp = np.empty(total, np.int64)
-    markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp)
-    return mx, my, ud, vd, dv, mp

@@ -15,7 +15,7 @@ from lbdem.plugins.fluid.lbm_d2q9.reference import ReferenceLBM, moments
 
 
 def markers_reference(X, Y, TH, R, U, V, W, spacing):
-    """NumPy twin of kernels.markers: marker positions, desired velocities, areas and
+    """NumPy twin of kernels.markers_into: marker positions, desired velocities, areas and
     owners, max(8, ceil(2 pi R / spacing)) markers per circle."""
     counts = np.maximum(8, np.ceil(2.0 * np.pi * R / spacing)).astype(np.int64)
     mp = np.repeat(np.arange(X.size, dtype=np.int64), counts)

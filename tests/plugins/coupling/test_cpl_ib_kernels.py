@@ -100,9 +100,10 @@ def test_multi_direct_forcing_reduces_slip():
 
 
 def test_markers_kernel_matches_its_numpy_twin():
-    """kernels.markers (numba) against reference.markers_reference: marker counts per
-    circle max(8, ceil(2 pi R / spacing)), positions, rigid-motion velocities, areas and
-    owners, for tiny, ordinary and large radii, spinning and at rest, two spacings."""
+    """kernels.markers_into (numba) against reference.markers_reference: marker counts
+    per circle max(8, ceil(2 pi R / spacing)), positions, rigid-motion velocities, areas
+    and owners, for tiny, ordinary and large radii, spinning and at rest, two spacings;
+    arrays too short are refused (minus the count needed, nothing written)."""
     from lbdem.plugins.coupling.ib.reference import markers_reference
     rng = np.random.default_rng(7)
     for spacing in (1.0, 0.7):
@@ -111,8 +112,15 @@ def test_markers_kernel_matches_its_numpy_twin():
         args = (rng.uniform(0, 50, n), rng.uniform(0, 50, n), rng.uniform(-3, 3, n), R,
                 rng.uniform(-0.05, 0.05, n), rng.uniform(-0.05, 0.05, n),
                 np.array([0.0, 0.01, -0.004, 0.0, 0.002]))
-        got = K.markers(*args, spacing)
         want = markers_reference(*args, spacing)
+        nm = want[0].size
+        assert K.marker_count(R, spacing) == nm
+        short = tuple(np.full(nm - 1, -7.0) for _ in range(5)) + (np.full(nm - 1, -7),)
+        assert K.markers_into(*args, spacing, *short) == -nm
+        assert all((a == -7).all() for a in short)
+        got = tuple(np.empty(nm + 3) for _ in range(5)) + (np.empty(nm + 3, np.int64),)
+        assert K.markers_into(*args, spacing, *got) == nm
+        got = tuple(a[:nm] for a in got)
         np.testing.assert_array_equal(got[5], want[5])
         counts = np.bincount(got[5], minlength=n)
         np.testing.assert_array_equal(counts, np.maximum(8, np.ceil(2 * np.pi * R / spacing)))
