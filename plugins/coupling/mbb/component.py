@@ -7,7 +7,8 @@ override mechanism in ``..common``. Per step:
   nodes covered since the previous step give their momentum to the particle,
   uncovered ones get their refill populations (gathered into a buffer).
 * ``run_post_fluid``: refilled nodes collide as the fluid does, solid nodes
-  get the equilibrium at the particle velocity, then every link fluid ->
+  with a link get the equilibrium at the particle velocity (deeper ones are
+  left alone: nothing they hold reaches the fluid), then every link fluid ->
   solid node is closed by bounce-back with its momentum exchange; forces to
   ``sim.particles`` in SI.
 """
@@ -46,6 +47,7 @@ class Mbb(CouplingBase):
             lp = self.lattice_particles()
             cap = int(np.sum((2 * lp[5] + 3) ** 2)) + 16
             self.solid = [np.empty(cap, np.int64), np.empty(cap, np.int64)]
+            self.rim = [np.empty(cap, np.int8), np.empty(cap, np.int8)]
             self._mark(0, lp)
         self.nn = 0
 
@@ -54,7 +56,7 @@ class Mbb(CouplingBase):
         K.clear_own(cells, self.nsolid[b], own)
         X, Y, U, V, W, R = lp
         self.nsolid[b] = K.mark_solid(X, Y, R, self.nx, self.ny, self.periodic[0],
-                                      self.periodic[1], own, cells)
+                                      self.periodic[1], own, cells, self.rim[b])
 
     def _alloc(self, m):
         if m <= self.nodes_cap:
@@ -79,14 +81,17 @@ class Mbb(CouplingBase):
             self._mark(b, lp)
         self.b = b
         self._alloc(self.nsolid[a] + self.nsolid[b] + 16)
-        self.nn = K.collect_nodes(self.own[a], self.solid[a], self.nsolid[a], self.own[b],
-                                  self.solid[b], self.nsolid[b], self.nodes, self.ntype)
         st = self.st
+        self.nn, self.ncur = K.collect_nodes(self.own[a], self.solid[a], self.nsolid[a],
+                                             self.own[b], self.solid[b], self.rim[b],
+                                             self.nsolid[b], self.nodes, self.ntype, self.nx,
+                                             self.ny, self.periodic[0], self.periodic[1],
+                                             st.kind)
+        X, Y, U, V, W, R = lp
         F = self._F
         T = self._T
         F[:] = 0.0
         T[:] = 0.0
-        X, Y, U, V, W, R = lp
         res = K.gather_nodes(self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind,
                              st.rd, st.wr, st.corr, st.zh_type, self.periodic[0],
                              self.periodic[1], self.nodes, self.ntype, self.nn, self.own[a],
@@ -112,7 +117,7 @@ class Mbb(CouplingBase):
                      V, W, self.fluid.par, st.relax, st.forcing)
         self.links = K.close_links(fl, p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
                                    st.corr, self.periodic[0], self.periodic[1], self.own[b],
-                                   self.solid[b], self.nsolid[b], X, Y, U, V, W, R,
+                                   self.nodes, self.ncur, X, Y, U, V, W, R,
                                    self.interp, self.galilean, self._F, self._T)
         self.publish(sim, self._F.copy(), self._T.copy())
         self.a = b

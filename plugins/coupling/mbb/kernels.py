@@ -56,9 +56,14 @@ gather, before the fluid step),
   (``extrapolation``, falling back to the equilibrium where that neighbour
   borders a solid node); the particle loses the momentum of the refill.
 
-Solid nodes are overwritten every step with the equilibrium at density 1 and
-the particle velocity, so the internal fluid shows the rigid-body motion and
-never reaches the fluid (its populations only feed links, which are replaced).
+Solid nodes with a link (and newly covered ones) are overwritten every step
+with the equilibrium at density 1 and the particle velocity. Every population
+entering a particle from the fluid lands in one of them, and what they send
+to fluid nodes is replaced by the links, so the fluid inside stays bounded and
+never reaches the fluid. Deeper solid nodes are not touched: they keep what
+the fluid kernel computes (a cavity driven by that layer at the particle
+velocity), which no fluid node reads (2260 of the 2514 solid nodes of two
+disks of radius 20 are deep).
 
 Each ``@njit`` function has a NumPy twin in ``reference.py``.
 """
@@ -95,10 +100,11 @@ def _wrap(v, n, periodic):
 
 
 @njit(cache=True)
-def mark_solid(X, Y, R, nx, ny, px, py, own, cells):
+def mark_solid(X, Y, R, nx, ny, px, py, own, cells, rim):
     """``own[c] = p + 1`` and ``cells[k] = c`` for the nodes whose centre lies
-    strictly inside particle p (first particle wins); returns the count.
-    ``own`` must be 0 at every node on entry."""
+    strictly inside particle p (first particle wins); ``rim[k] = 0`` where the
+    node's eight neighbours lie inside p too (it can have no link), else 1.
+    Returns the count. ``own`` must be 0 at every node on entry."""
     m = 0
     for p in range(X.shape[0]):
         i0 = int(math.floor(X[p] - R[p] - 0.5))
@@ -106,11 +112,14 @@ def mark_solid(X, Y, R, nx, ny, px, py, own, cells):
         j0 = int(math.floor(Y[p] - R[p] - 0.5))
         j1 = int(math.ceil(Y[p] + R[p] - 0.5))
         r2 = R[p] * R[p]
+        rm = R[p] - 1e-9        # a margin against rounding: a doubtful node counts as rim
+        rm2 = rm * rm
         for j in range(j0, j1 + 1):
             jj = _wrap(j, ny, py)
             if jj < 0:
                 continue
             dy = j + 0.5 - Y[p]
+            ay = abs(dy) + 1.0
             for i in range(i0, i1 + 1):
                 ii = _wrap(i, nx, px)
                 if ii < 0:
@@ -121,6 +130,8 @@ def mark_solid(X, Y, R, nx, ny, px, py, own, cells):
                     if own[c] == 0:
                         own[c] = p + 1
                         cells[m] = c
+                        ax = abs(dx) + 1.0
+                        rim[m] = 0 if ax * ax + ay * ay < rm2 else 1
                         m += 1
     return m
 
@@ -132,16 +143,45 @@ def clear_own(cells, m, own):
 
 
 @njit(cache=True)
-def collect_nodes(own_prev, solid_prev, n_prev, own_cur, solid_cur, n_cur, nodes, ntype):
-    """The nodes a step overrides: the current solid nodes (T_COVERED where
-    they were fluid in the previous geometry, else T_SOLID), then the nodes
-    uncovered since (T_REFILL). Returns the count."""
+def collect_nodes(own_prev, solid_prev, n_prev, own_cur, solid_cur, rim_cur, n_cur, nodes,
+                  ntype, nx, ny, px, py, kind):
+    """The nodes a step overrides: the current solid nodes that have a link
+    (a neighbour that is fluid and not a solid node of the fluid's own tables;
+    T_SOLID) or were fluid in the previous geometry (T_COVERED), in the order of
+    ``solid_cur``, then the nodes uncovered since (T_REFILL). Returns
+    (count, count of current solid nodes listed).
+
+    Solid nodes without a link are left out: every population entering a
+    particle from the fluid lands in a node with a link, which the post-pass
+    resets, so what deeper nodes hold never reaches a fluid node. ``rim_cur``
+    (from :func:`mark_solid`) spares the neighbour test of nodes whose eight
+    neighbours lie inside their own particle."""
     k = 0
     for a in range(n_cur):
         c = solid_cur[a]
-        nodes[k] = c
-        ntype[k] = T_COVERED if own_prev[c] == 0 else T_SOLID
-        k += 1
+        if own_prev[c] == 0:
+            nodes[k] = c
+            ntype[k] = T_COVERED
+            k += 1
+            continue
+        if rim_cur[a] == 0:
+            continue
+        y = c // nx
+        x = c - y * nx
+        link = False
+        for q in range(1, 9):
+            xx = _wrap(x + CX[q], nx, px)
+            yy = _wrap(y + CY[q], ny, py)
+            if xx < 0 or yy < 0:
+                continue
+            if own_cur[yy * nx + xx] == 0 and kind[yy, xx] != -2:
+                link = True
+                break
+        if link:
+            nodes[k] = c
+            ntype[k] = T_SOLID
+            k += 1
+    ncur = k
     for a in range(n_prev):
         c = solid_prev[a]
         if own_cur[c] != 0:
@@ -149,7 +189,7 @@ def collect_nodes(own_prev, solid_prev, n_prev, own_cur, solid_cur, n_cur, nodes
         nodes[k] = c
         ntype[k] = T_REFILL
         k += 1
-    return k
+    return k, ncur
 
 
 @njit(cache=True, inline="always")
@@ -344,15 +384,17 @@ def post_nodes(fl, nodes, ntype, nn, buf, wr, corr, own_cur, nx, ny, px, py, Xc,
 
 @njit(cache=True)
 def close_links(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, own,
-                solid, ns, X, Y, U, V, Wv, R, interp, galilean, F, T):
+                nodes, ncur, X, Y, U, V, Wv, R, interp, galilean, F, T):
     """After the fluid step and :func:`post_nodes` (every post-collision value
     of the step is then in its write slot of ``parity``): for each link from a
-    fluid node x to a solid node x + c_i, write the reflected population into
-    the slot x reads its incoming ``q = opp i`` from at the next step, and add
-    the link's momentum exchange to F, T. Returns the number of links."""
+    fluid node x to a solid node x + c_i (``nodes[:ncur]``, the current solid
+    nodes with a link as :func:`collect_nodes` lists them), write the reflected
+    population into the slot x reads its incoming ``q = opp i`` from at the next
+    step, and add the link's momentum exchange to F, T. Returns the number of
+    links."""
     nl = 0
-    for a in range(ns):
-        s = solid[a]
+    for a in range(ncur):
+        s = nodes[a]
         sy = s // nx
         sx = s - sy * nx
         p = own[s] - 1

@@ -6,8 +6,9 @@ slots: per step
 
 1. nodes covered since the previous step give their momentum to the
    particle, uncovered ones are refilled;
-2. collision of every node (the fluid's NumPy reference), solid nodes set
-   to the equilibrium at density 1 and the particle velocity;
+2. collision of every node (the fluid's NumPy reference), solid nodes with
+   a link (or newly covered) set to the equilibrium at density 1 and the
+   particle velocity;
 3. streaming with ``np.roll`` and the domain-wall bounce-back (as the
    fluid's reference);
 4. the links fluid -> solid node are closed: the populations streamed out
@@ -130,8 +131,12 @@ class ReferenceMBB(ReferenceLBM):
         post, rho_c = self._collide(G.astype(self.dtype))
         post = post.astype(np.float64)
         rho_c = np.array(rho_c, dtype=np.float64)
+        # (only those with a link, or newly covered: deeper nodes never reach the fluid)
+        link = np.zeros((ny, nx), bool)
+        for q in range(1, 9):
+            link |= self._shift(own, CX[q], CY[q], 1) == 0
         for p in range(n):
-            m = own == p + 1
+            m = (own == p + 1) & (link | (own0 == 0))
             dx, dy = self._rel(P, p)
             us, vs = P["u"][p] - P["w"][p] * dy, P["v"][p] + P["w"][p] * dx
             eq = equilibrium(np.ones((ny, nx)), us, vs)

@@ -83,14 +83,49 @@ def test_mark_solid_matches_reference():
     X, Y, R = np.array([3.2, 20.1]), np.array([4.4, 10.9]), np.array([3.3, 2.6])
     own = np.zeros(NX * NY, np.int32)
     cells = np.empty(400, np.int64)
-    m = K.mark_solid(X, Y, R, NX, NY, True, True, own, cells)
+    rim = np.empty(400, np.int8)
+    m = K.mark_solid(X, Y, R, NX, NY, True, True, own, cells, rim)
     ref = ReferenceMBB(NX, NY, FACES_PERIODIC, 0.8, particles={"x": X, "y": Y, "r": R,
                                                                 "u": [0, 0], "v": [0, 0],
                                                                 "w": [0, 0]})
     np.testing.assert_array_equal(own.reshape(NY, NX), ref.owners(ref.P))
     assert m == np.count_nonzero(own)
+    # rim 0: the node's eight neighbours are solid nodes of its own particle
+    grid = own.reshape(NY, NX)
+    for k in range(m):
+        y, x = divmod(int(cells[k]), NX)
+        nb = [grid[(y + dy) % NY, (x + dx) % NX] for dy in (-1, 0, 1) for dx in (-1, 0, 1)]
+        if rim[k] == 0:
+            assert all(v == grid[y, x] for v in nb)
+    assert (rim[:m] == 0).any() and (rim[:m] == 1).any()
     K.clear_own(cells, m, own)
     assert not own.any()
+
+
+def test_only_solid_nodes_with_a_link_are_overridden():
+    """Solid nodes without a link are neither gathered nor rewritten (nothing
+    they hold reaches a fluid node); the overridden ones are exactly the solid
+    nodes with a fluid neighbour, with the newly covered ones."""
+    parts = [disk(13.3, 11.2, 7.4, "prescribed", v=(0.05, 0.03)),
+             disk(4.1, 4.6, 2.2, "fixed")]
+    sc = scene(NX, NY, particles=parts, coupling={"type": "mbb"})
+    sim = lbdem.Simulation(scene=sc)
+    c = coupling_of(sim)
+    for _ in range(3):
+        sim.step()
+        own = c.own[c.b].reshape(NY, NX)
+        solid = own > 0
+        link = np.zeros_like(solid)
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                link |= ~np.roll(solid, (-dy, -dx), axis=(0, 1))
+        listed = np.zeros(NX * NY, bool)
+        listed[c.nodes[:c.ncur]] = True
+        covered = c.nodes[:c.nn][c.ntype[:c.nn] == K.T_COVERED]
+        expect = (solid & link).reshape(-1)
+        expect[covered] = True
+        np.testing.assert_array_equal(listed, expect)
+        assert c.ncur < np.count_nonzero(solid)      # the disk of radius 7.4 has deep nodes
 
 
 @pytest.mark.parametrize("collision", ["bgk", "trt"])
