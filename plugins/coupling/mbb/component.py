@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..common import CouplingBase, CouplingError
+from ..common import _NO_ROW, CouplingBase, CouplingError
 from . import kernels as K
 from .config import MbbConfig
 
@@ -48,6 +48,7 @@ class Mbb(CouplingBase):
             cap = int(np.sum((2 * lp[5] + 3) ** 2)) + 16
             self.solid = [np.empty(cap, np.int64), np.empty(cap, np.int64)]
             self.rim = [np.empty(cap, np.int8), np.empty(cap, np.int8)]
+            self._lpa = np.empty((6, self.n))     # the lattice state of the step
             self._mark(0, lp)
         self.nn = 0
 
@@ -74,29 +75,22 @@ class Mbb(CouplingBase):
         self._parity = p = self.fluid.parity
         if not self.n:
             return
-        self._lp = lp = self.lattice_particles()
         a = self.a
         b = a if self.static else 1 - a
-        if not self.static:
-            self._mark(b, lp)
         self.b = b
-        self._alloc(self.nsolid[a] + self.nsolid[b] + 16)
+        # room for every node a step can list: the solid nodes of both geometries
+        # (the current ones bounded by the boxes of the particles, as in setup)
+        self._alloc(self.nsolid[a] + self.solid[b].size + 16)
         st = self.st
-        self.nn, self.ncur = K.collect_nodes(self.own[a], self.solid[a], self.nsolid[a],
-                                             self.own[b], self.solid[b], self.rim[b],
-                                             self.nsolid[b], self.nodes, self.ntype, self.nx,
-                                             self.ny, self.periodic[0], self.periodic[1],
-                                             st.kind)
-        X, Y, U, V, W, R = lp
-        F = self._F
-        T = self._T
-        F[:] = 0.0
-        T[:] = 0.0
-        res = K.gather_nodes(self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind,
-                             st.rd, st.wr, st.corr, st.zh_type, self.periodic[0],
-                             self.periodic[1], self.nodes, self.ntype, self.nn, self.own[a],
-                             self.own[b], X, Y, U, V, W, self.refill, self.buf, self.wr,
-                             self.corr, F, T)
+        pa, u = self.p, self.units
+        nsb, self.nn, self.ncur, res = K.geometry_step(
+            self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
+            st.corr, st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y, pa.vx, pa.vy,
+            pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, not self.static,
+            self.own[a], self.solid[a], self.nsolid[a], self.own[b], self.solid[b],
+            self.rim[b], self.nsolid[b], self.nodes, self.ntype, self.refill, self.buf,
+            self.wr, self.corr, self._F, self._T)
+        self.nsolid[b] = nsb
         if res <= K.ERR_ZOU_HE:
             c = int(self.nodes[K.ERR_ZOU_HE - res])
             raise CouplingError(
@@ -108,18 +102,18 @@ class Mbb(CouplingBase):
         p = self.check_parity()
         if not self.n:
             return
-        X, Y, U, V, W, R = self._lp
         st = self.st
         b = self.b
-        fl = self.fluid.f.reshape(-1)
-        K.post_nodes(fl, self.nodes, self.ntype, self.nn, self.buf, self.wr, self.corr,
-                     self.own[b], self.nx, self.ny, self.periodic[0], self.periodic[1], X, Y, U,
-                     V, W, self.fluid.par, st.relax, st.forcing)
-        self.links = K.close_links(fl, p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
-                                   st.corr, self.periodic[0], self.periodic[1], self.own[b],
-                                   self.nodes, self.ncur, X, Y, U, V, W, R,
-                                   self.interp, self.galilean, self._F, self._T)
-        self.publish(sim, self._F.copy(), self._T.copy())
+        pa = self.p
+        row = self.history_row()
+        fsi, tsi = self.si_factors()
+        self.links = K.post_step(
+            self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
+            st.corr, self.periodic[0], self.periodic[1], self.nodes, self.ntype, self.nn,
+            self.ncur, self.buf, self.wr, self.corr, self.own[b], self._lpa, self.fluid.par,
+            st.relax, st.forcing, self.interp, self.galilean, self._F, self._T, fsi, tsi,
+            pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
+        self.published(self._F.copy(), self._T.copy())
         self.a = b
         self.move_prescribed(sim)
 

@@ -78,6 +78,8 @@ from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
 from lbdem.state.lattice import CX, CY, OPPOSITE, W
 
+from lbdem.plugins.coupling.common import publish_si
+
 INTERP_HALFWAY, INTERP_LINEAR, INTERP_QUADRATIC = 0, 1, 2
 INTERPOLATIONS = {"halfway": INTERP_HALFWAY, "bouzidi_linear": INTERP_LINEAR,
                   "bouzidi_quadratic": INTERP_QUADRATIC}
@@ -474,4 +476,64 @@ def close_links(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, 
             F[p, 1] += ly
             T[p] += bx * ly - by * lx
             nl += 1
+    return nl
+
+
+# ---------------------------------------------------------------------------------------
+# one call per phase (the component's path): the kernels above, in order
+@njit(cache=True)
+def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px, py,
+                  x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, remark, own_a, solid_a,
+                  n_a, own_b, solid_b, rim_b, n_b, nodes, ntype, refill, buf, wr, corr, F, T):
+    """The geometry phase in one call: the lattice state ``lp[0:6] = (x, y) / dx,
+    (vx, vy) dt / dx, omega dt, radius / dx`` (``CouplingBase.lattice_particles``),
+    with ``remark`` the solid nodes of geometry b marked anew (:func:`clear_own`
+    of its previous ``n_b`` nodes, :func:`mark_solid`), :func:`collect_nodes`
+    against geometry a, ``F, T`` zeroed, :func:`gather_nodes`.
+
+    Returns (solid nodes of b, nodes listed, current solid nodes listed, the
+    gather's code)."""
+    for i in range(x.shape[0]):
+        lp[0, i] = x[i] * inv_dx
+        lp[1, i] = y[i] * inv_dx
+        lp[2, i] = vx[i] * k
+        lp[3, i] = vy[i] * k
+        lp[4, i] = omega[i] * dt
+        lp[5, i] = radius[i] * inv_dx
+    X = lp[0]
+    Y = lp[1]
+    R = lp[5]
+    if remark:
+        clear_own(solid_b, n_b, own_b)
+        n_b = mark_solid(X, Y, R, nx, ny, px, py, own_b, solid_b, rim_b)
+    nn, ncur = collect_nodes(own_a, solid_a, n_a, own_b, solid_b, rim_b, n_b, nodes, ntype,
+                             nx, ny, px, py, kind)
+    for i in range(T.shape[0]):
+        F[i, 0] = 0.0
+        F[i, 1] = 0.0
+        T[i] = 0.0
+    res = gather_nodes(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px, py,
+                       nodes, ntype, nn, own_a, own_b, X, Y, lp[2], lp[3], lp[4], refill, buf,
+                       wr, corr, F, T)
+    return n_b, nn, ncur, res
+
+
+@njit(cache=True)
+def post_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, nodes, ntype,
+              nn, ncur, buf, wr, corr, own_b, lp, par, relax, forcing, interp, galilean, F, T,
+              fsi, tsi, hfx, hfy, htorque, hist_row):
+    """The post phase in one call: :func:`post_nodes`, :func:`close_links`, and
+    the forces in SI with the history row (``common.publish_si``). Returns the
+    number of links."""
+    X = lp[0]
+    Y = lp[1]
+    U = lp[2]
+    V = lp[3]
+    Wv = lp[4]
+    R = lp[5]
+    post_nodes(fl, nodes, ntype, nn, buf, wr, corr, own_b, nx, ny, px, py, X, Y, U, V, Wv, par,
+               relax, forcing)
+    nl = close_links(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, own_b,
+                     nodes, ncur, X, Y, U, V, Wv, R, interp, galilean, F, T)
+    publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row)
     return nl
