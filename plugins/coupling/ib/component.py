@@ -27,7 +27,7 @@ import numpy as np
 
 from lbdem.state.particles import FREE
 
-from ..common import CouplingBase, CouplingError, scene_error
+from ..common import _NO_ROW, CouplingBase, CouplingError, scene_error
 from . import kernels as K
 from .config import IbConfig
 
@@ -85,11 +85,16 @@ class Ib(CouplingBase):
         self._T = np.zeros(self.n)
         self._stencil = None
         self._cap = -1
+        self._rigid = cfg.internal_mass == "rigid_body"
         if self.n:
             lp = self.lattice_particles()
             self._buffers(int(K.marker_count(np.maximum(lp[5] - cfg.retraction, 0.5),
                                              cfg.marker_spacing)))
-            self._uprev = (lp[2].copy(), lp[3].copy(), lp[4].copy())
+            # the previous step's velocities (internal mass), the lattice state and
+            # the slip of the fused path
+            self._uprev_a = np.array([lp[2], lp[3], lp[4]], dtype=np.float64)
+            self._lpa = np.empty((6, self.n))
+            self._slip = np.zeros(2)
             rho_f = float(sim.scene.components["fluid"][1].density)
             light = (self.p.flag == FREE) & (self.p.density < LIGHT_WARN * rho_f)
             if self.has_dem and cfg.internal_mass == "rigid_body" and light.any():
@@ -107,12 +112,19 @@ class Ib(CouplingBase):
         nm = nm + nm // 4 + 8
         S = self.width * self.width
         self._cap = nm
-        self._mk = tuple(np.empty(nm) for _ in range(5)) + (np.empty(nm, np.int64),)
+        # markers: x, y, u, v, dV (rows) and owners; support nodes: rho, jx, jy, fx, fy;
+        # marker forces: Fx, Fy
+        self._mka = np.empty((5, nm))
+        self._mp = np.empty(nm, np.int64)
+        self._mk = tuple(self._mka) + (self._mp,)
         self._st = (np.empty((nm, S), np.int64), np.empty((nm, S)))
         # two node lists: with a force field, the previous step's nodes are cleared
         # after the new ones are known
         self._un = (np.empty(nm * S, np.int64), np.empty(nm * S, np.int64))
-        self._work = tuple(np.empty(nm * S) for _ in range(5)) + (np.empty(nm), np.empty(nm))
+        self._node = np.empty((5, nm * S))
+        self._marker = np.empty((2, nm))
+        self._work = tuple(self._node) + tuple(self._marker)
+        self._nm = self._nu = 0          # the fused path's markers and nodes (fixed particles)
         if self.override:
             self._rd = np.empty((nm * S, 9), np.int64)
             self._wr = np.empty((nm * S, 9), np.int64)
@@ -137,9 +149,57 @@ class Ib(CouplingBase):
         return mx, my, ud, vd, dv, mp, st_node, st_w, unodes, nu
 
     # -- the two phases -----------------------------------------------------------
+    def _geometry_override(self, p) -> None:
+        """``spreading: override``: the whole geometry phase in one kernel call."""
+        st = self.st
+        pa, u, cfg = self.p, self.units, self.config
+        # a fixed marker set is kept (a spinning disk's markers turn with theta)
+        remark = not (self.static and self._nm and not np.any(pa.omega != 0))
+        un = self._un[0]
+        par = self.fluid.par
+        # fresh force arrays each step: the published ones are kept by the base
+        F = self._F = np.empty((self.n, 2))
+        T = self._T = np.empty(self.n)
+        while True:
+            nm, nu, res = K.geometry_override(
+                self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd,
+                st.wr, st.corr, st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y,
+                pa.theta, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt,
+                self._lpa, remark, cfg.retraction, cfg.marker_spacing, self.width, self._mka,
+                self._mp, self._nm, self.mark, un, self._nu, self._st[0], self._st[1], self._rd,
+                self._wr, self._corr, self._status, self._buf, self._node, self._marker,
+                cfg.iterations, float(par[4]), float(par[5]), float(par[6]), self._rigid,
+                self._uprev_a, F, T, self._slip)
+            if res != 1:
+                break
+            self._buffers(-nm)           # more markers than the arrays hold: grow, redo
+            un = self._un[0]
+        self._nm, self._nu = nm, nu
+        self.unodes, self.nu = un, nu
+        if res <= K.ERR_ZOU_HE:
+            self._zou_he(un, res)
+        self.noslip_error, self.slip_unforced = float(self._slip[0]), float(self._slip[1])
+        self._fnode = (self._node[3], self._node[4])
+        # the post call's arguments, prepared here: after the fluid sweep every Python
+        # object is out of the cache (a few microseconds of attribute lookups)
+        row = self.history_row()
+        self._post = (self.fluid.f.reshape(-1), self._buf, self._wr, self._corr, self._status,
+                      nu, self._node, self.par_guo, self.st.relax, F, T, *self.si_factors(),
+                      pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
+
+    def _zou_he(self, unodes, res):
+        c = int(unodes[K.ERR_ZOU_HE - res])
+        raise CouplingError(
+            f"an IB stencil reaches cell (i={c % self.nx}, j={c // self.nx}), a Zou-He node "
+            "of an open face; keep particles at least three cells away from "
+            "velocity/pressure faces")
+
     def run_geometry(self, sim) -> None:
         self._parity = p = self.fluid.parity
         if not self.n:
+            return
+        if self.override:
+            self._geometry_override(p)
             return
         self._lp = lp = self.lattice_particles()
         X, Y, U, V, W, R = lp
@@ -164,11 +224,7 @@ class Ib(CouplingBase):
                                    st.nya, st.nxa, st.kind, st.rd, st.wr, st.zh_type, rho, jx,
                                    jy)
         if res <= K.ERR_ZOU_HE:
-            c = int(unodes[K.ERR_ZOU_HE - res])
-            raise CouplingError(
-                f"an IB stencil reaches cell (i={c % self.nx}, j={c // self.nx}), a Zou-He node "
-                "of an open face; keep particles at least three cells away from "
-                "velocity/pressure faces")
+            self._zou_he(unodes, res)
         par = self.fluid.par
         nm = mx.size
         err, slip0 = K.direct_forcing(st_node, st_w, nm, self.width ** 2, nu, rho, jx, jy,
@@ -187,23 +243,25 @@ class Ib(CouplingBase):
         T[:] = 0.0
         K.reactions(st_node, st_w, nm, self.width ** 2, mp, mx, my, X, Y, Fx, Fy, dv, self.nx,
                     self.ny, self.periodic[0], self.periodic[1], F, T)
-        if self.config.internal_mass == "rigid_body":
-            u0, v0, w0 = self._uprev
+        if self._rigid:
+            u0, v0, w0 = self._uprev_a
             area = math.pi * R * R
             F[:, 0] += area * (U - u0)
             F[:, 1] += area * (V - v0)
             T += 0.5 * area * R * R * (W - w0)
-        self._uprev = (U.copy(), V.copy(), W.copy())
+        self._uprev_a[0] = U
+        self._uprev_a[1] = V
+        self._uprev_a[2] = W
 
     def run_post_fluid(self, sim) -> None:
         self.check_parity()
         if not self.n:
             return
         if self.override:
-            K.collide_support(self.fluid.f.reshape(-1), self._buf, self._wr, self._corr,
-                              self._status, self.nu, self._fnode[0], self._fnode[1],
-                              self.par_guo, self.st.relax)
-        self.publish(sim, self._F.copy(), self._T.copy())
+            K.post_override(*self._post)
+            self.published(self._F, self._T)
+        else:
+            self.publish(sim, self._F.copy(), self._T.copy())
         self.move_prescribed(sim)
 
     # -- reporting -------------------------------------------------------------------
@@ -224,11 +282,13 @@ class Ib(CouplingBase):
     def checkpoint_state(self, sim) -> dict:
         out = super().checkpoint_state(sim)
         if self.n:
-            out.update(u_prev=self._uprev[0], v_prev=self._uprev[1], w_prev=self._uprev[2])
+            out.update(u_prev=self._uprev_a[0].copy(), v_prev=self._uprev_a[1].copy(),
+                       w_prev=self._uprev_a[2].copy())
         return out
 
     def restore_state(self, sim, state) -> None:
         super().restore_state(sim, state)
         if self.n:
-            self._uprev = tuple(np.array(state[k], dtype=np.float64)
-                                for k in ("u_prev", "v_prev", "w_prev"))
+            self._uprev_a = np.array([state[k] for k in ("u_prev", "v_prev", "w_prev")],
+                                     dtype=np.float64)
+            self._nm = 0                 # markers of the restored positions

@@ -55,6 +55,7 @@ import math
 import numpy as np
 from numba import njit
 
+from lbdem.plugins.coupling.common import publish_si
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import cell_slots, slot_of
 from lbdem.state.lattice import CX, CY
@@ -90,11 +91,14 @@ def stencils(mx, my, nm, width, nx, ny, px, py, mark, unodes, st_node, st_w):
     ``st_w[k, s]``. ``mark`` (int32 per grid cell, -1) is left so. Returns the
     number of distinct nodes."""
     nu = 0
+    wxs = np.empty(width)
     for k in range(nm):
         x = mx[k]
         y = my[k]
         i0 = int(math.floor(x - 0.5 - 0.5 * width)) + 1
         j0 = int(math.floor(y - 0.5 - 0.5 * width)) + 1
+        for ii in range(width):        # the x weights, once per marker
+            wxs[ii] = phi(i0 + ii + 0.5 - x, width)
         s = 0
         for jj in range(width):
             j = j0 + jj
@@ -107,7 +111,7 @@ def stencils(mx, my, nm, width, nx, ny, px, py, mark, unodes, st_node, st_w):
                     jw = -1
             for ii in range(width):
                 i = i0 + ii
-                wx = phi(i + 0.5 - x, width)
+                wx = wxs[ii]
                 iw = i
                 if iw < 0 or iw >= nx:
                     if px:
@@ -354,3 +358,89 @@ def markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp):
             mp[m] = p
             m += 1
     return total
+
+
+# ---------------------------------------------------------------------------------------
+# ``spreading: override`` in one call per phase (the component's path): the kernels
+# above, in order
+@njit(cache=True)
+def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px,
+                      py, x, y, theta, vx, vy, omega, radius, inv_dx, k, dt, lp, remark,
+                      retraction, spacing, width, mk, mp, nm, mark, unodes, nu, st_node, st_w,
+                      rd, wr, corr, status, buf, node, marker, iters, gx, gy, shift, rigid,
+                      uprev, F, T, slip):
+    """The geometry phase of ``spreading: override``: the lattice state
+    ``lp[0:6] = (x, y) / dx, (vx, vy) dt / dx, omega dt, radius / dx``
+    (``CouplingBase.lattice_particles``); with ``remark`` the markers on the circles
+    of radius ``max(R - retraction, 1/2)`` (:func:`markers_into` into the rows of
+    ``mk``: x, y, u, v, dV; owners ``mp``) and their stencils (:func:`stencils`),
+    else the ``nm`` markers and ``nu`` support nodes already there (fixed
+    particles); :func:`gather_support` into ``buf`` and the rows rho, jx, jy of
+    ``node``; :func:`direct_forcing` (node forces in the rows fx, fy of ``node``,
+    marker forces in the rows of ``marker``; ``slip`` = no-slip error after it,
+    slip before it); the reactions on F, T (zeroed first) and, with ``rigid``, the
+    internal-mass terms against the previous velocities ``uprev`` (updated).
+
+    Returns (markers, support nodes, code): code 0, ``ERR_ZOU_HE - u`` for a
+    Zou-He support node, or 1 when the marker arrays are too short (markers is
+    then minus the count needed; nothing else done)."""
+    n = x.shape[0]
+    for i in range(n):
+        lp[0, i] = x[i] * inv_dx
+        lp[1, i] = y[i] * inv_dx
+        lp[2, i] = vx[i] * k
+        lp[3, i] = vy[i] * k
+        lp[4, i] = omega[i] * dt
+        lp[5, i] = radius[i] * inv_dx
+    X = lp[0]
+    Y = lp[1]
+    U = lp[2]
+    V = lp[3]
+    W = lp[4]
+    R = lp[5]
+    if remark:
+        rm = np.empty(n)
+        for i in range(n):
+            rm[i] = max(R[i] - retraction, 0.5)
+        nm = markers_into(X, Y, theta, rm, U, V, W, spacing, mk[0], mk[1], mk[2], mk[3],
+                          mk[4], mp)
+        if nm < 0:
+            return nm, 0, 1
+        nu = stencils(mk[0], mk[1], nm, width, nx, ny, px, py, mark, unodes, st_node, st_w)
+    res = gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t,
+                         zh_type, rd, wr, corr, status, buf, node[0], node[1], node[2])
+    if res < 0:
+        return nm, nu, res
+    S = width * width
+    err, slip0 = direct_forcing(st_node, st_w, nm, S, nu, node[0], node[1], node[2], gx, gy,
+                                shift, mk[2], mk[3], mk[4], iters, node[3], node[4], marker[0],
+                                marker[1])
+    slip[0] = err
+    slip[1] = slip0
+    for i in range(n):
+        F[i, 0] = 0.0
+        F[i, 1] = 0.0
+        T[i] = 0.0
+    reactions(st_node, st_w, nm, S, mp, mk[0], mk[1], X, Y, marker[0], marker[1], mk[4], nx,
+              ny, px, py, F, T)
+    if rigid:
+        for i in range(n):
+            area = math.pi * R[i] * R[i]
+            F[i, 0] += area * (U[i] - uprev[0, i])
+            F[i, 1] += area * (V[i] - uprev[1, i])
+            T[i] += 0.5 * area * R[i] * R[i] * (W[i] - uprev[2, i])
+    for i in range(n):
+        uprev[0, i] = U[i]
+        uprev[1, i] = V[i]
+        uprev[2, i] = W[i]
+    return nm, nu, 0
+
+
+@njit(cache=True)
+def post_override(fl, buf, wr, corr, status, nu, node, par, relax, F, T, fsi, tsi, hfx, hfy,
+                  htorque, hist_row):
+    """The post phase of ``spreading: override``: :func:`collide_support` with the
+    node forces of :func:`geometry_override`, and the forces in SI with the history
+    row (``common.publish_si``)."""
+    collide_support(fl, buf, wr, corr, status, nu, node[3], node[4], par, relax)
+    publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row)
