@@ -356,6 +356,16 @@ class Imb(CouplingBase):
             else:
                 self.update_geometry(lp[0], lp[1], lp[5], parity=p)
             self._cur = (self.wr, self.kk, self.status)     # after any reallocation
+            # the post call with its arguments, prepared here: after the fluid sweep
+            # every Python object is out of the cache (microseconds of look-ups)
+            head, mid, tail = self._post_args()
+            F, T = self._FT
+            post = (K.post if (self.nu + self.ndeep >= K.PARALLEL_MIN_CELLS
+                               and self._threaded)
+                    else K.post_serial)
+            h, k = self._history_slot()
+            self._postcall = (post, (*head, self.nu, *mid, F, T, self.fe, self.te, p,
+                                     self.nspans, *tail, pa.hfx, pa.hfy, pa.htorque, h, k))
             return
         self._lp = lp = self.lattice_particles()
         X, Y, U, V, OM, R = lp
@@ -404,18 +414,10 @@ class Imb(CouplingBase):
         if not self.n:
             return
         if self._fusable:
-            head, mid, tail = self._post_args()
-            F, T = self._FT or (np.zeros((self.n, 2)), np.zeros(self.n))
-            self._FT = None
-            post = (K.post if (self.nu + self.ndeep >= K.PARALLEL_MIN_CELLS
-                               and self._threaded)
-                    else K.post_serial)
-            pa = self.p
-            h, k = self._history_slot()
             # the mixed collision, the forces and their SI values in one call
-            post(*head, self.nu, *mid, F, T, self.fe, self.te, parity, self.nspans, *tail,
-                 pa.hfx, pa.hfy, pa.htorque, h, k)
-            self.published(F, T)
+            post, args = self._postcall
+            post(*args)
+            self.published(*self._FT)
             self.move_prescribed(sim)
             return
         X, Y, U, V, OM, R = self._lp

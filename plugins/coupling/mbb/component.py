@@ -83,13 +83,16 @@ class Mbb(CouplingBase):
         self._alloc(self.nsolid[a] + self.solid[b].size + 16)
         st = self.st
         pa, u = self.p, self.units
+        # fresh force arrays each step: the published ones are kept by the base
+        F = self._F = np.empty((self.n, 2))
+        T = self._T = np.empty(self.n)
         nsb, self.nn, self.ncur, res = K.geometry_step(
             self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
             st.corr, st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y, pa.vx, pa.vy,
             pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, not self.static,
             self.own[a], self.solid[a], self.nsolid[a], self.own[b], self.solid[b],
             self.rim[b], self.nsolid[b], self.nodes, self.ntype, self.refill, self.buf,
-            self.wr, self.corr, self._F, self._T)
+            self.wr, self.corr, F, T)
         self.nsolid[b] = nsb
         if res <= K.ERR_ZOU_HE:
             c = int(self.nodes[K.ERR_ZOU_HE - res])
@@ -97,24 +100,23 @@ class Mbb(CouplingBase):
                 f"a particle reaches cell (i={c % self.nx}, j={c // self.nx}), a Zou-He node of "
                 "an open face: the mbb coupling cannot override it; keep particles at least "
                 "two cells away from velocity/pressure faces")
-
-    def run_post_fluid(self, sim) -> None:
-        p = self.check_parity()
-        if not self.n:
-            return
-        st = self.st
-        b = self.b
-        pa = self.p
+        # the post call's arguments, prepared here: after the fluid sweep every Python
+        # object is out of the cache (a few microseconds of attribute lookups)
         row = self.history_row()
-        fsi, tsi = self.si_factors()
-        self.links = K.post_step(
+        self._post = (
             self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
             st.corr, self.periodic[0], self.periodic[1], self.nodes, self.ntype, self.nn,
             self.ncur, self.buf, self.wr, self.corr, self.own[b], self._lpa, self.fluid.par,
-            st.relax, st.forcing, self.interp, self.galilean, self._F, self._T, fsi, tsi,
+            st.relax, st.forcing, self.interp, self.galilean, F, T, *self.si_factors(),
             pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
-        self.published(self._F.copy(), self._T.copy())
-        self.a = b
+
+    def run_post_fluid(self, sim) -> None:
+        self.check_parity()
+        if not self.n:
+            return
+        self.links = K.post_step(*self._post)
+        self.published(self._F, self._T)
+        self.a = self.b
         self.move_prescribed(sim)
 
     # -- checks, reporting ---------------------------------------------------------
