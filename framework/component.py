@@ -80,6 +80,11 @@ class Component:
     def finish(self, sim: "Simulation") -> None:
         """Flush and close at the end of a run."""
 
+    def divergence_causes(self, sim: "Simulation") -> list[str]:
+        """Known causes of a divergence that this component's own settings fit, each
+        with its fix (the fluid's divergence guard names them first)."""
+        return []
+
     # -- description ----------------------------------------------------
     def describe(self) -> dict[str, Any]:
         """Key figures for ``lbdem plan`` (override to add derived values)."""

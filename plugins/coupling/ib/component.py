@@ -33,6 +33,12 @@ from .config import IbConfig
 
 #: density ratio below which free particles are warned about (Uhlmann 2005)
 LIGHT_WARN = 1.2
+#: with multi-direct forcing (iterations > 1), the density ratio below which free
+#: particles are warned about. Measured (docs/coupling.md, the single-settling scene,
+#: BGK, tau 1, peskin3, 3 iterations): diverged at rho_p / rho_f = 2 (r = 4 and 8 cells,
+#: also with internal_mass: none or spreading: force_field) and 4 (r = 4, step 750),
+#: stable at 10 (r = 4, 2000 steps); prescribed motion at ratio 2 stays stable.
+MDF_FREE_WARN = 10.0
 
 
 class Ib(CouplingBase):
@@ -102,6 +108,28 @@ class Ib(CouplingBase):
                 warnings.warn(f"particle {i}: density ratio {self.p.density[i] / rho_f:.3g} "
                               f"< {LIGHT_WARN}: the ib coupling's explicit internal-mass "
                               "correction may go unstable (Uhlmann 2005)", stacklevel=2)
+            mdf = self._mdf_light(rho_f)
+            if mdf is not None:
+                warnings.warn(mdf, stacklevel=2)
+
+    def _mdf_light(self, rho_f):
+        """The warning for free particles lighter than MDF_FREE_WARN rho_f under
+        multi-direct forcing, or None."""
+        if self.config.iterations < 2 or not self.has_dem or not self.n:
+            return None
+        light = (self.p.flag == FREE) & (self.p.density < MDF_FREE_WARN * rho_f)
+        if not light.any():
+            return None
+        i = int(np.flatnonzero(light)[0])
+        return (f"particle {i}: free, density ratio {self.p.density[i] / rho_f:.3g} < "
+                f"{MDF_FREE_WARN:g} with coupling.iterations = {self.config.iterations}: "
+                "multi-direct forcing with the explicit particle update was measured to "
+                "diverge for free particles at density ratios 2 and 4 (stable at 10; "
+                "docs/coupling.md) (fix: coupling.iterations: 1, or the imb or mbb coupling)")
+
+    def divergence_causes(self, sim) -> list[str]:
+        mdf = self._mdf_light(float(sim.scene.components["fluid"][1].density))
+        return [mdf] if mdf is not None else []
 
     def _buffers(self, nm):
         """The per-step work arrays for ``nm`` markers, kept between steps and grown

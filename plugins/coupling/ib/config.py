@@ -20,7 +20,9 @@ class IbConfig(ComponentConfig):
     iterations: int = Field(
         1, ge=1, le=20, description="direct-forcing iterations per step: 1 = direct forcing "
         "(Feng & Michaelides 2004, Uhlmann 2005), more = multi-direct forcing (Luo et al. 2007, "
-        "Breugem 2012); the no-slip error left is in the summary")
+        "Breugem 2012); the no-slip error left is in the summary. With free particles "
+        "lighter than 10 rho_f, more than 1 was measured to diverge (explicit particle "
+        "update; warned at set-up)")
     marker_spacing: float = Field(
         1.0, gt=0.3, le=2.0, description="target distance between Lagrangian markers along "
         "the circle, in cells (about 1 dx is usual)")

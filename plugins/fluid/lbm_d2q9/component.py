@@ -224,11 +224,16 @@ class LbmD2Q9(Component):
 
     def _likely_cause(self, sim, i: int, j: int) -> str:
         """The known causes that fit this scene and the bad cell (i, j), most specific
-        first: BGK with a Zou-He velocity face below its stable tau (docs/stability.md,
-        measured), tau near 1/2, a high Mach number, particles near the cell."""
+        first: those the other components name for their own settings
+        (``Component.divergence_causes``), BGK with a Zou-He velocity face below its
+        stable tau (docs/stability.md, measured), tau near 1/2, a high Mach number,
+        particles near the cell."""
         from .lattice_plan import ZOU_HE_BGK_TAU_MIN
         v = sim.lattice.values
         causes = []
+        for _, comp in sim.components:
+            if comp is not self:
+                causes.extend(comp.divergence_causes(sim))
         zou_he = [f for f, spec in self.faces.items()
                   if spec[0] == "velocity" and spec[3] == "zou_he"]
         if v["collision"] == "bgk" and v["tau"] <= ZOU_HE_BGK_TAU_MIN and zou_he:
