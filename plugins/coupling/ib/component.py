@@ -154,7 +154,6 @@ class Ib(CouplingBase):
         self._work = tuple(self._node) + tuple(self._marker)
         self._nm = self._nu = 0          # the fused path's markers and nodes (fixed particles)
         if self.override:
-            self._rd = np.empty((nm * S, 9), np.int64)
             self._wr = np.empty((nm * S, 9), np.int64)
             self._corr = np.empty((nm * S, 9))
             self._status = np.empty(nm * S, np.int8)
@@ -194,8 +193,7 @@ class Ib(CouplingBase):
                 st.wr, st.corr, st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y,
                 pa.theta, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt,
                 self._lpa, remark, cfg.retraction, cfg.marker_spacing, self.width, self._mka,
-                self._mp, self._nm, self.mark, un, self._nu, self._st[0], self._st[1], self._rd,
-                self._wr, self._corr, self._status, self._buf, self._node, self._marker,
+                self._mp, self._nm, self.mark, un, self._nu, self._st[0], self._st[1], self._wr, self._corr, self._status, self._buf, self._node, self._marker,
                 cfg.iterations, float(par[4]), float(par[5]), float(par[6]), self._rigid,
                 self._uprev_a, F, T, self._slip)
             if res != 1:
@@ -212,7 +210,7 @@ class Ib(CouplingBase):
         # object is out of the cache (a few microseconds of attribute lookups)
         row = self.history_row()
         self._post = (self.fluid.f.reshape(-1), self._buf, self._wr, self._corr, self._status,
-                      nu, self._node, self.par_guo, self.st.relax, F, T, *self.si_factors(),
+                      nu, un, p, st.nx, st.ny, st.nya, st.nxa, self._node, self.par_guo, self.st.relax, F, T, *self.si_factors(),
                       pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
 
     def _zou_he(self, unodes, res):
@@ -229,6 +227,7 @@ class Ib(CouplingBase):
         if self.override:
             self._geometry_override(p)
             return
+        # spreading: force_field, the same steps as separate calls
         self._lp = lp = self.lattice_particles()
         X, Y, U, V, W, R = lp
         # a fixed marker set is kept (a spinning disk's markers turn with theta)
@@ -242,15 +241,8 @@ class Ib(CouplingBase):
         mx, my, ud, vd, dv, mp, st_node, st_w, unodes, nu = geo
         st = self.st
         rho, jx, jy, fxn, fyn, Fx, Fy = self._work
-        if self.override:
-            res = K.gather_support(self.fluid.f.reshape(-1), p, unodes, nu, st.nx, st.ny,
-                                   st.nya, st.nxa, st.kind, st.rd, st.wr, st.corr, st.zh_type,
-                                   self._rd, self._wr, self._corr, self._status, self._buf,
-                                   rho, jx, jy)
-        else:
-            res = K.gather_moments(self.fluid.f.reshape(-1), p, unodes, nu, st.nx, st.ny,
-                                   st.nya, st.nxa, st.kind, st.rd, st.wr, st.zh_type, rho, jx,
-                                   jy)
+        res = K.gather_moments(self.fluid.f.reshape(-1), p, unodes, nu, st.nx, st.ny, st.nya,
+                               st.nxa, st.kind, st.rd, st.wr, st.zh_type, rho, jx, jy)
         if res <= K.ERR_ZOU_HE:
             self._zou_he(unodes, res)
         par = self.fluid.par
@@ -259,11 +251,8 @@ class Ib(CouplingBase):
                                       float(par[4]), float(par[5]), float(par[6]), ud, vd, dv,
                                       self.config.iterations, fxn, fyn, Fx, Fy)
         self.noslip_error, self.slip_unforced = float(err), float(slip0)
-        if self.override:
-            self._fnode = (fxn, fyn)
-        else:
-            K.clear_field(self.field, self.unodes, self.nu, self.nx)
-            K.set_field(self.field, unodes, nu, fxn, fyn, self.nx)
+        K.clear_field(self.field, self.unodes, self.nu, self.nx)
+        K.set_field(self.field, unodes, nu, fxn, fyn, self.nx)
         self.unodes, self.nu = unodes, nu
         F = self._F
         T = self._T

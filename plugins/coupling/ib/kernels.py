@@ -57,8 +57,9 @@ from numba import njit
 
 from lbdem.plugins.coupling.common import publish_si
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
-from lbdem.plugins.fluid.lbm_d2q9.slots import cell_slots, slot_of
-from lbdem.state.lattice import CX, CY
+from lbdem.plugins.fluid.lbm_d2q9.slots import (STATUS_OK, STATUS_SOLID, STATUS_ZOU_HE,
+                                                _wrap, slot_of)
+from lbdem.state.lattice import CX, CY, OPPOSITE
 
 KERNELS = {"peskin2": 2, "peskin3": 3, "peskin4": 4}
 ERR_ZOU_HE = -1
@@ -168,18 +169,29 @@ def gather_moments(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, z
     return 0
 
 
+#: node status of the override path: ``slots.STATUS_*`` (0 ok: slots stored, 1 Zou-He,
+#: 2 solid) or an ordinary bulk cell, whose slots follow the AA rule (not stored)
+NODE_ORDINARY = 3
+
+
 @njit(cache=True)
 def gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type,
-                   rd, wr, corr, status, buf, rho, jx, jy):
-    """``spreading: override``: slots of the support nodes for ``parity``, their
-    pre-collision populations in ``buf`` and their moments. Returns 0, or
-    ``ERR_ZOU_HE - u`` for a Zou-He node."""
-    cell_slots(unodes[:nu], parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, rd, wr,
-               corr, status)
+                   wr, corr, status, buf, rho, jx, jy):
+    """``spreading: override``: the pre-collision populations of the support nodes
+    for ``parity`` in ``buf`` and their moments; ``status`` per node
+    (``NODE_ORDINARY`` for a bulk cell, whose slots :func:`collide_support`
+    computes by the AA rule again; else ``slots.STATUS_*``, with the write slots and
+    wall terms of the fluid's tables in ``wr, corr``). The slots are those of
+    ``slots.cell_slots``, written out here so that the nodes' read slots are not
+    stored. Returns 0, or ``ERR_ZOU_HE - u`` for a Zou-He node."""
+    pl = nya * nxa
     for u in range(nu):
-        if status[u] == 1:
-            return ERR_ZOU_HE - u
-        if status[u] == 2:
+        c = unodes[u]
+        y = c // nx
+        x = c - y * nx
+        kk = kind[y, x]
+        if kk == -2:
+            status[u] = STATUS_SOLID
             rho[u] = 1.0
             jx[u] = 0.0
             jy[u] = 0.0
@@ -187,12 +199,36 @@ def gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, c
         r = 0.0
         a = 0.0
         b = 0.0
-        for q in range(9):
-            v = fl[rd[u, q]]
-            buf[u, q] = v
-            r += v
-            a += CX[q] * v
-            b += CY[q] * v
+        if kk >= 0:
+            if zh_type[kk] != 0:
+                status[u] = STATUS_ZOU_HE
+                return ERR_ZOU_HE - u
+            status[u] = STATUS_OK
+            for q in range(9):
+                wr[u, q] = wr_t[parity, kk, q]
+                corr[u, q] = corr_t[kk, q]
+                v = fl[rd_t[parity, kk, q]]
+                buf[u, q] = v
+                r += v
+                a += CX[q] * v
+                b += CY[q] * v
+        else:
+            status[u] = NODE_ORDINARY
+            if parity == 0:
+                base = y * nxa + x
+                for q in range(9):
+                    v = fl[q * pl + base]
+                    buf[u, q] = v
+                    r += v
+                    a += CX[q] * v
+                    b += CY[q] * v
+            else:
+                for q in range(9):
+                    v = fl[OPPOSITE[q] * pl + _wrap(y - CY[q], ny) * nxa + _wrap(x - CX[q], nx)]
+                    buf[u, q] = v
+                    r += v
+                    a += CX[q] * v
+                    b += CY[q] * v
         rho[u] = r
         jx[u] = a
         jy[u] = b
@@ -200,22 +236,38 @@ def gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, c
 
 
 @njit(cache=True)
-def collide_support(fl, buf, wr, corr, status, nu, fxn, fyn, par, relax):
+def collide_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, fxn, fyn,
+                    par, relax):
     """``spreading: override``: the Guo-forced collision of the support nodes
     with the total force ``g + f_IB`` (``par`` built for Guo forcing), written to
-    their write slots: what the fluid's force-field kernel computes there."""
+    their write slots (stored by :func:`gather_support`, or by the AA rule for
+    ordinary cells): what the fluid's force-field kernel computes there."""
     gx = par[4]
     gy = par[5]
+    pl = nya * nxa
     for u in range(nu):
-        if status[u] != 0:
+        st = status[u]
+        if st != STATUS_OK and st != NODE_ORDINARY:
             continue
         rho = 0.0
         for q in range(9):
             rho += buf[u, q]
         o = _collide(buf[u, 0], buf[u, 1], buf[u, 2], buf[u, 3], buf[u, 4], buf[u, 5],
                      buf[u, 6], buf[u, 7], buf[u, 8], gx + fxn[u], gy + fyn[u], par, relax, 2)
-        for q in range(9):
-            fl[wr[u, q]] = o[q] + corr[u, q] * rho
+        if st == STATUS_OK:
+            for q in range(9):
+                fl[wr[u, q]] = o[q] + corr[u, q] * rho
+            continue
+        c = unodes[u]
+        y = c // nx
+        x = c - y * nx
+        if parity == 0:
+            base = y * nxa + x
+            for q in range(9):
+                fl[OPPOSITE[q] * pl + base] = o[q]
+        else:
+            for q in range(9):
+                fl[q * pl + _wrap(y + CY[q], ny) * nxa + _wrap(x + CX[q], nx)] = o[q]
 
 
 @njit(cache=True)
@@ -367,7 +419,7 @@ def markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp):
 def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px,
                       py, x, y, theta, vx, vy, omega, radius, inv_dx, k, dt, lp, remark,
                       retraction, spacing, width, mk, mp, nm, mark, unodes, nu, st_node, st_w,
-                      rd, wr, corr, status, buf, node, marker, iters, gx, gy, shift, rigid,
+                      wr, corr, status, buf, node, marker, iters, gx, gy, shift, rigid,
                       uprev, F, T, slip):
     """The geometry phase of ``spreading: override``: the lattice state
     ``lp[0:6] = (x, y) / dx, (vx, vy) dt / dx, omega dt, radius / dx``
@@ -408,7 +460,7 @@ def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh
             return nm, 0, 1
         nu = stencils(mk[0], mk[1], nm, width, nx, ny, px, py, mark, unodes, st_node, st_w)
     res = gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t,
-                         zh_type, rd, wr, corr, status, buf, node[0], node[1], node[2])
+                         zh_type, wr, corr, status, buf, node[0], node[1], node[2])
     if res < 0:
         return nm, nu, res
     S = width * width
@@ -437,10 +489,11 @@ def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh
 
 
 @njit(cache=True)
-def post_override(fl, buf, wr, corr, status, nu, node, par, relax, F, T, fsi, tsi, hfx, hfy,
-                  htorque, hist_row):
+def post_override(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node, par,
+                  relax, F, T, fsi, tsi, hfx, hfy, htorque, hist_row):
     """The post phase of ``spreading: override``: :func:`collide_support` with the
     node forces of :func:`geometry_override`, and the forces in SI with the history
     row (``common.publish_si``)."""
-    collide_support(fl, buf, wr, corr, status, nu, node[3], node[4], par, relax)
+    collide_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node[3],
+                    node[4], par, relax)
     publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row)
