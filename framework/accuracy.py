@@ -414,11 +414,12 @@ VALIDATION_RATES = {
     ("settling", "mbb", "halfway", "bgk"): "Richardson order 2.13, limit -0.19 % (placement "
                                            "mean; on a cell face alone not monotone)",
     ("settling", "mbb", "bouzidi_linear", "bgk"): "Richardson order 2.07, limit +0.00 %",
-    ("settling", "ib", "-", "bgk"): "values converge (order 2.66, limit +0.40 %); the error "
-                                    "changes sign between r = 4 and 6, then +0.29 % at r = 12 "
-                                    "and +0.27 % at 16",
-    ("settling", "ib", "-", "trt"): "values converge (order 2.30, limit +0.32 %); the error "
-                                    "changes sign between r = 6 and 8",
+    ("settling", "ib", "-", "bgk"): "values converge (R 0.28); the error changes sign near "
+                                    "r = 6, peaks near 12 (+0.29 %), then falls: +0.27 % at "
+                                    "16, +0.22 % at 24 (first order, 6.9 / r %)",
+    ("settling", "ib", "-", "trt"): "values converge (R 0.31); the error changes sign between "
+                                    "r = 6 and 8, then +0.17 % at 12, +0.18 % at 16 (peak "
+                                    "near 16 by the fit)",
     ("drag", "imb", "sector_triangle", "trt"): "error order 1.14, 1.44 (D = 8/16/32)",
     ("drag", "mbb", "halfway", "trt"): "error order 1.32, 1.90 (D = 8/16/32)",
     ("drag", "mbb", "bouzidi_linear", "trt"): "error order 1.74, 1.76 (D = 8/16/32)",
