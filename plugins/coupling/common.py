@@ -306,6 +306,20 @@ def drift(x, y, theta, vx, vy, omega, dt):
 
 
 @njit(cache=True, nogil=True)
+def lattice_into(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp):
+    """``lp[0:6] = (x, y) / dx, (vx, vy) dt / dx, omega dt, radius / dx``: the
+    arithmetic of :meth:`CouplingBase.lattice_particles` into a (6, n) array, for the
+    models' one-call geometry kernels (NumPy twin: ``lattice_particles`` itself)."""
+    for i in range(x.shape[0]):
+        lp[0, i] = x[i] * inv_dx
+        lp[1, i] = y[i] * inv_dx
+        lp[2, i] = vx[i] * k
+        lp[3, i] = vy[i] * k
+        lp[4, i] = omega[i] * dt
+        lp[5, i] = radius[i] * inv_dx
+
+
+@njit(cache=True, nogil=True)
 def publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row):
     """``hfx, hfy, htorque = F * fsi, T * tsi`` (SI) and, when ``hist_row`` is not
     empty, the history row ``(F.ravel(), T)`` (:meth:`CouplingBase.publish`; NumPy twin

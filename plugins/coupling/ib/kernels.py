@@ -55,11 +55,11 @@ import math
 import numpy as np
 from numba import njit
 
-from lbdem.plugins.coupling.common import publish_si
+from lbdem.plugins.coupling.common import lattice_into, publish_si
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import (STATUS_OK, STATUS_SOLID, STATUS_ZOU_HE,
-                                                _wrap, slot_of)
-from lbdem.state.lattice import CX, CY, OPPOSITE
+                                                bulk_slot, slot_of)
+from lbdem.state.lattice import CX, CY
 
 KERNELS = {"peskin2": 2, "peskin3": 3, "peskin4": 4}
 ERR_ZOU_HE = -1
@@ -184,7 +184,6 @@ def gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, c
     wall terms of the fluid's tables in ``wr, corr``). The slots are those of
     ``slots.cell_slots``, written out here so that the nodes' read slots are not
     stored. Returns 0, or ``ERR_ZOU_HE - u`` for a Zou-He node."""
-    pl = nya * nxa
     for u in range(nu):
         c = unodes[u]
         y = c // nx
@@ -214,21 +213,12 @@ def gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, c
                 b += CY[q] * v
         else:
             status[u] = NODE_ORDINARY
-            if parity == 0:
-                base = y * nxa + x
-                for q in range(9):
-                    v = fl[q * pl + base]
-                    buf[u, q] = v
-                    r += v
-                    a += CX[q] * v
-                    b += CY[q] * v
-            else:
-                for q in range(9):
-                    v = fl[OPPOSITE[q] * pl + _wrap(y - CY[q], ny) * nxa + _wrap(x - CX[q], nx)]
-                    buf[u, q] = v
-                    r += v
-                    a += CX[q] * v
-                    b += CY[q] * v
+            for q in range(9):
+                v = fl[bulk_slot(q, y, x, parity, True, nx, ny, nya, nxa)]
+                buf[u, q] = v
+                r += v
+                a += CX[q] * v
+                b += CY[q] * v
         rho[u] = r
         jx[u] = a
         jy[u] = b
@@ -244,7 +234,6 @@ def collide_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, 
     ordinary cells): what the fluid's force-field kernel computes there."""
     gx = par[4]
     gy = par[5]
-    pl = nya * nxa
     for u in range(nu):
         st = status[u]
         if st != STATUS_OK and st != NODE_ORDINARY:
@@ -261,13 +250,8 @@ def collide_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, 
         c = unodes[u]
         y = c // nx
         x = c - y * nx
-        if parity == 0:
-            base = y * nxa + x
-            for q in range(9):
-                fl[OPPOSITE[q] * pl + base] = o[q]
-        else:
-            for q in range(9):
-                fl[q * pl + _wrap(y + CY[q], ny) * nxa + _wrap(x + CX[q], nx)] = o[q]
+        for q in range(9):
+            fl[bulk_slot(q, y, x, parity, False, nx, ny, nya, nxa)] = o[q]
 
 
 @njit(cache=True)
@@ -437,13 +421,7 @@ def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh
     Zou-He support node, or 1 when the marker arrays are too short (markers is
     then minus the count needed; nothing else done)."""
     n = x.shape[0]
-    for i in range(n):
-        lp[0, i] = x[i] * inv_dx
-        lp[1, i] = y[i] * inv_dx
-        lp[2, i] = vx[i] * k
-        lp[3, i] = vy[i] * k
-        lp[4, i] = omega[i] * dt
-        lp[5, i] = radius[i] * inv_dx
+    lattice_into(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp)
     X = lp[0]
     Y = lp[1]
     U = lp[2]

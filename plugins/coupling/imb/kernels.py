@@ -61,6 +61,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from lbdem.plugins.coupling.common import lattice_into
 from lbdem.plugins.coupling.common import publish_si  # noqa: F401 (used by _publish)
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
@@ -1258,17 +1259,9 @@ def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode
 # ---------------------------------------------------------------------------
 @njit(cache=True, nogil=True)
 def lattice_state(x, y, vx, vy, omega, radius, inv_dx, k, dt, out, nx, ny, px, py):
-    """``out[0:6] = (x, y) / dx, (vx, vy) dt / dx, omega dt, radius / dx`` (the
-    arithmetic of ``CouplingBase.lattice_particles``); returns
-    :func:`boxes_disjoint` of the lattice positions."""
-    n = x.shape[0]
-    for i in range(n):
-        out[0, i] = x[i] * inv_dx
-        out[1, i] = y[i] * inv_dx
-        out[2, i] = vx[i] * k
-        out[3, i] = vy[i] * k
-        out[4, i] = omega[i] * dt
-        out[5, i] = radius[i] * inv_dx
+    """``common.lattice_into(..., out)``; returns :func:`boxes_disjoint` of the
+    lattice positions."""
+    lattice_into(x, y, vx, vy, omega, radius, inv_dx, k, dt, out)
     return boxes_disjoint(out[0], out[1], out[5], nx, ny, px, py)
 
 

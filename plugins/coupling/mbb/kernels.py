@@ -78,7 +78,7 @@ from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
 from lbdem.state.lattice import CX, CY, OPPOSITE, W
 
-from lbdem.plugins.coupling.common import publish_si
+from lbdem.plugins.coupling.common import lattice_into, publish_si
 
 INTERP_HALFWAY, INTERP_LINEAR, INTERP_QUADRATIC = 0, 1, 2
 INTERPOLATIONS = {"halfway": INTERP_HALFWAY, "bouzidi_linear": INTERP_LINEAR,
@@ -493,13 +493,7 @@ def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_typ
 
     Returns (solid nodes of b, nodes listed, current solid nodes listed, the
     gather's code)."""
-    for i in range(x.shape[0]):
-        lp[0, i] = x[i] * inv_dx
-        lp[1, i] = y[i] * inv_dx
-        lp[2, i] = vx[i] * k
-        lp[3, i] = vy[i] * k
-        lp[4, i] = omega[i] * dt
-        lp[5, i] = radius[i] * inv_dx
+    lattice_into(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp)
     X = lp[0]
     Y = lp[1]
     R = lp[5]

@@ -62,16 +62,10 @@ def _wrap(i, n):
 
 
 @njit(cache=True, inline="always")
-def slot_of(q, y, x, parity, read, nx, ny, nya, nxa, kind, rd_t, wr_t):
-    """Flat slot index of cell (y, x)'s incoming (``read``) or outgoing
-    population ``q`` for ``parity`` (``-1`` at solid nodes and for Zou-He
-    unknowns). Scalar form of :func:`cell_slots`, for kernels that need one
-    slot of some cell (interpolated bounce-back, refill)."""
-    k = kind[y, x]
-    if k >= 0:
-        return rd_t[parity, k, q] if read else wr_t[parity, k, q]
-    if k == -2:
-        return -1
+def bulk_slot(q, y, x, parity, read, nx, ny, nya, nxa):
+    """Flat slot index of an ordinary (bulk) cell (y, x)'s incoming (``read``) or
+    outgoing population ``q`` for ``parity``: the AA rule (even steps in place, the
+    opposite slot on the way out; odd steps at the neighbours, wrapped)."""
     if parity == 0:
         if read:
             return (q * nya + y) * nxa + x
@@ -85,6 +79,20 @@ def slot_of(q, y, x, parity, read, nx, ny, nya, nxa, kind, rd_t, wr_t):
         xs = x + CX[q]
         qq = q
     return (qq * nya + _wrap(ys, ny)) * nxa + _wrap(xs, nx)
+
+
+@njit(cache=True, inline="always")
+def slot_of(q, y, x, parity, read, nx, ny, nya, nxa, kind, rd_t, wr_t):
+    """Flat slot index of cell (y, x)'s incoming (``read``) or outgoing
+    population ``q`` for ``parity`` (``-1`` at solid nodes and for Zou-He
+    unknowns). Scalar form of :func:`cell_slots`, for kernels that need one
+    slot of some cell (interpolated bounce-back, refill)."""
+    k = kind[y, x]
+    if k >= 0:
+        return rd_t[parity, k, q] if read else wr_t[parity, k, q]
+    if k == -2:
+        return -1
+    return bulk_slot(q, y, x, parity, read, nx, ny, nya, nxa)
 
 
 @njit(cache=True)
@@ -116,19 +124,10 @@ def cell_slots(cells, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_typ
         # its kind is read once (rd, wr and kind are all int64 arrays: the compiler
         # cannot hoist the per-slot load of kind[y, x] past the stores)
         status[k] = STATUS_OK
-        pl = nya * nxa
-        if parity == 0:
-            b = y * nxa + x
-            for q in range(9):
-                rd[k, q] = q * pl + b
-                wr[k, q] = OPPOSITE[q] * pl + b
-                corr[k, q] = 0.0
-        else:
-            for q in range(9):
-                rd[k, q] = (OPPOSITE[q] * pl + _wrap(y - CY[q], ny) * nxa
-                            + _wrap(x - CX[q], nx))
-                wr[k, q] = q * pl + _wrap(y + CY[q], ny) * nxa + _wrap(x + CX[q], nx)
-                corr[k, q] = 0.0
+        for q in range(9):
+            rd[k, q] = bulk_slot(q, y, x, parity, True, nx, ny, nya, nxa)
+            wr[k, q] = bulk_slot(q, y, x, parity, False, nx, ny, nya, nxa)
+            corr[k, q] = 0.0
 
 
 def cell_slots_reference(cells, parity, tables, shape):
