@@ -418,8 +418,8 @@ VALIDATION_RATES = {
                                     "r = 6, peaks near 12 (+0.29 %), then falls: +0.27 % at "
                                     "16, +0.22 % at 24 (first order, 6.9 / r %)",
     ("settling", "ib", "-", "trt"): "values converge (R 0.31); the error changes sign between "
-                                    "r = 6 and 8, then +0.17 % at 12, +0.18 % at 16 (peak "
-                                    "near 16 by the fit)",
+                                    "r = 6 and 8, peaks near 16 (+0.18 %), then +0.16 % at "
+                                    "24",
     ("drag", "imb", "sector_triangle", "trt"): "error order 1.14, 1.44 (D = 8/16/32)",
     ("drag", "mbb", "halfway", "trt"): "error order 1.32, 1.90 (D = 8/16/32)",
     ("drag", "mbb", "bouzidi_linear", "trt"): "error order 1.74, 1.76 (D = 8/16/32)",
