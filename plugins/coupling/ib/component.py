@@ -193,7 +193,8 @@ class Ib(CouplingBase):
                 st.wr, st.corr, st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y,
                 pa.theta, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt,
                 self._lpa, remark, cfg.retraction, cfg.marker_spacing, self.width, self._mka,
-                self._mp, self._nm, self.mark, un, self._nu, self._st[0], self._st[1], self._wr, self._corr, self._status, self._buf, self._node, self._marker,
+                self._mp, self._nm, self.mark, un, self._nu, self._st[0], self._st[1],
+                self._wr, self._corr, self._status, self._buf, self._node, self._marker,
                 cfg.iterations, float(par[4]), float(par[5]), float(par[6]), self._rigid,
                 self._uprev_a, F, T, self._slip)
             if res != 1:
@@ -210,7 +211,8 @@ class Ib(CouplingBase):
         # object is out of the cache (a few microseconds of attribute lookups)
         row = self.history_row()
         self._post = (self.fluid.f.reshape(-1), self._buf, self._wr, self._corr, self._status,
-                      nu, un, p, st.nx, st.ny, st.nya, st.nxa, self._node, self.par_guo, self.st.relax, F, T, *self.si_factors(),
+                      nu, un, p, st.nx, st.ny, st.nya, st.nxa, self._node, self.par_guo,
+                      st.relax, F, T, *self.si_factors(),
                       pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
 
     def _zou_he(self, unodes, res):
