@@ -98,6 +98,7 @@ class Imb(CouplingBase):
         self._one_call = bool(self._fusable and self.use_spans and not self._threaded
                               and type(self.sf)._kernel is SectorTriangle._kernel)
         self._sargs = None
+        self._skip = self.fluid.skip_next_step
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
 
@@ -119,7 +120,6 @@ class Imb(CouplingBase):
         self.fe = np.empty((cap, 2))
         self.te = np.empty(cap)
         self.spans = np.empty((cap, K.SPAN_COLUMNS), np.int64)
-        self.dmom = np.empty((cap, 3))
         self.fd = np.empty((cap, 3))
         self.ring_e = np.empty(cap, np.int64)
         self._slot_cache = {}
@@ -200,8 +200,8 @@ class Imb(CouplingBase):
             g = (K.geometry_spans_parallel
                  if m >= K.PARALLEL_MIN_CELLS and self._threaded
                  else K.geometry_spans)
-            nu = g(self._cb, self._fb, off, *a[0], parity, *a[1], self.spans, self.dmom,
-                   self.ring_e, cnt)
+            nu = g(self._cb, self._fb, off, *a[0], parity, *a[1], self.spans, self.ring_e,
+                   cnt)
             self.nspans = int(cnt[0])
             self.ndeep = int(cnt[1])
         else:
@@ -220,6 +220,14 @@ class Imb(CouplingBase):
             self.nspans = self.ndeep = 0
             self._zou_he(-1 - nu)
         self.nu = nu
+        if self.nspans:
+            # the deep interior's result is f^eq(rho, u_s) whatever the fluid
+            # computes there: the fluid step leaves those cells out, and the
+            # post-pass reads their populations in place (kernels._cells)
+            got = self._skip(self.spans, self.nspans)
+            if got != self.ndeep:
+                raise RuntimeError(f"imb: the fluid skips {got} of the {self.ndeep} deep "
+                                   "interior cells (they must all be bulk cells)")
         if self._slot_cache:
             self._slot_cache = {}
 
@@ -236,7 +244,7 @@ class Imb(CouplingBase):
                 (st.nya, st.nxa, st.kind, st.rd, st.wr, st.zh_type, self.has_open_faces,
                  self.ucell, self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior,
                  self.wr, self.kk, self.status, self.fluid.f.reshape(-1), self.buf, self.spans,
-                 self.dmom, self.ring_e, self._counts))
+                 self.ring_e, self._counts))
         nu = K.geometry_step(pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, *a[0], parity,
                              *a[1], self._cb, self._fb)
         cnt = self._counts
@@ -395,7 +403,7 @@ class Imb(CouplingBase):
                 (self.ucell, self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior,
                  self.nx, self.ny, self.periodic[0], self.periodic[1], X, Y, U, V, OM,
                  self.inside, self.op, self.fmode, fl.par, st.relax, st.forcing),
-                (st.nya, st.nxa, self.spans, self.dmom, self.fd, fsi, tsi))
+                (st.nya, st.nxa, self.spans, self.fd, fsi, tsi))
         return a
 
     def _history_slot(self):
@@ -431,8 +439,8 @@ class Imb(CouplingBase):
              self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior, self.nx, self.ny,
              self.periodic[0], self.periodic[1], X, Y, U, V, OM, self.inside, self.op,
              self.fmode, self.fluid.par, st.relax, st.forcing, F, T, self.fe, self.te, parity,
-             0, st.nya, st.nxa, self.spans, self.dmom, self.fd, *self.si_factors(),
-             self.p.hfx, self.p.hfy, self.p.htorque, *self._history_slot())
+             0, st.nya, st.nxa, self.spans, self.fd, *self.si_factors(), self.p.hfx,
+             self.p.hfy, self.p.htorque, *self._history_slot())
         self.published(F, T)
         self.move_prescribed(sim)
 

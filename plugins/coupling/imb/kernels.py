@@ -232,14 +232,15 @@ CHUNK = 64
 @njit(cache=True)
 def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, bcell,
            interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-           fe, te, F, T, direct, parity, nya, nxa, nu, spans, nspans, dmom, fd):
+           fe, te, F, T, direct, parity, nya, nxa, nu, spans, nspans, fd):
     """Mixed collision of cells u0 <= u < u1. Force and torque per entry into the
     scratch ``fe``, ``te`` or, with ``direct``, added to ``F``, ``T`` in entry
     order (the order of :func:`_reduce`: the same sums to the bit).
     ``parity``: of the gather (the write slots of DEEP_MOMENTS cells; ``nya``,
     ``nxa`` the fluid's allocated shape).
     Deep interior row spans (``spans``, ``nspans`` of them, see
-    :func:`geometry_spans`; moments in ``dmom``): span s is processed right
+    :func:`geometry_spans`, cells the fluid step skipped, their populations
+    read in place): span s is processed right
     before cell ``spans[s, 3]`` (the entry order of the solid-fraction lists;
     the spans after the last cell with the chunk that ends at ``nu``), its
     forces per deep cell into ``fd`` or, with ``direct``, added to ``F``, ``T``.
@@ -278,8 +279,6 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
             Vp = V[p]
             Op = OM[p]
             usr = Up - Op * dy
-            # the populations (no dependence from cell to cell), then the forces
-            # in cell order; the arithmetic of the deep branch below
             k0 = kd - x0
             b0 = y * nxa
             if parity == 0:
@@ -298,14 +297,45 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 o6 = 7 * pl + b0 - nxa - 1
                 o7 = 6 * pl + b0 + nxa - 1
                 o8 = 8 * pl + b0 - nxa + 1
+            # read slots of the AA rule: parity 0 (q, x), parity 1 (opposite q, x - c_q)
+            if parity == 0:
+                r1, r2, r3, r4 = pl + b0, 2 * pl + b0, 3 * pl + b0, 4 * pl + b0
+                r5, r6, r7, r8 = 5 * pl + b0, 6 * pl + b0, 7 * pl + b0, 8 * pl + b0
+            else:
+                r1 = 3 * pl + b0 - 1
+                r2 = 4 * pl + b0 - nxa
+                r3 = pl + b0 + 1
+                r4 = 2 * pl + b0 + nxa
+                r5 = 7 * pl + b0 - nxa - 1
+                r6 = 8 * pl + b0 - nxa + 1
+                r7 = 5 * pl + b0 + nxa + 1
+                r8 = 6 * pl + b0 + nxa - 1
+            sfx = F[p, 0]
+            sfy = F[p, 1]
+            stq = T[p]
             for x in range(x0, x1 + 1):
-                rho = dmom[k0 + x, 0]
+                # the fluid step skipped these cells (Imb asks it to, see
+                # LbmD2Q9.skip_next_step): their populations are still the
+                # pre-collision ones, in the slots they are read from, the same
+                # nine slots their result is written to below (AA: every cell owns
+                # its slots); the sums of the gather (_geo_entries), in its order
+                f0 = fl[b0 + x]
+                f1 = fl[r1 + x]
+                f2 = fl[r2 + x]
+                f3 = fl[r3 + x]
+                f4 = fl[r4 + x]
+                f5 = fl[r5 + x]
+                f6 = fl[r6 + x]
+                f7 = fl[r7 + x]
+                f8 = fl[r8 + x]
+                rho = f0 + f1 + f2 + f3 + f4 + f5 + f6 + f7 + f8
+                jx = f1 - f3 + f5 - f6 - f7 + f8
+                jy = f2 - f4 + f5 + f6 - f7 - f8
                 dx = x + 0.5 - Xp
                 if px:
                     dx -= nx * math.floor(dx / nx + 0.5)
-                us = usr
                 vs = Vp + Op * dx
-                e0, e1, e2, e3, e4, e5, e6, e7, e8 = _equilibrium_by_pairs(rho, us, vs)
+                e0, e1, e2, e3, e4, e5, e6, e7, e8 = _equilibrium_by_pairs(rho, usr, vs)
                 fl[o0 + x] = e0
                 fl[o1 + x] = e1
                 fl[o2 + x] = e3
@@ -315,48 +345,26 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 fl[o6 + x] = e7
                 fl[o7 + x] = e6
                 fl[o8 + x] = e8
-            if fmode != FORCE_PAPER and direct:
-                # the running sums in registers: the same additions in the same
-                # order as F[p] += ... per cell
-                sfx = F[p, 0]
-                sfy = F[p, 1]
-                stq = T[p]
-                for x in range(x0, x1 + 1):
-                    rho = dmom[k0 + x, 0]
-                    dx = x + 0.5 - Xp
-                    if px:
-                        dx -= nx * math.floor(dx / nx + 0.5)
-                    vs = Vp + Op * dx
-                    fpx = dmom[k0 + x, 1] - rho * usr
-                    fpy = dmom[k0 + x, 2] - rho * vs
+                if fmode == FORCE_PAPER:
+                    fpx = 0.0
+                    fpy = 0.0
+                else:
+                    fpx = jx - rho * usr
+                    fpy = jy - rho * vs
+                if direct:
+                    # running sums in registers: the same additions in the same
+                    # order as F[p] += ... per cell
                     sfx += fpx
                     sfy += fpy
                     stq += dx * fpy - dy * fpx
-                F[p, 0] = sfx
-                F[p, 1] = sfy
-                T[p] = stq
-            elif fmode != FORCE_PAPER:
-                for x in range(x0, x1 + 1):
-                    rho = dmom[k0 + x, 0]
-                    dx = x + 0.5 - Xp
-                    if px:
-                        dx -= nx * math.floor(dx / nx + 0.5)
-                    vs = Vp + Op * dx
-                    fpx = dmom[k0 + x, 1] - rho * usr
-                    fpy = dmom[k0 + x, 2] - rho * vs
+                else:
                     fd[k0 + x, 0] = fpx
                     fd[k0 + x, 1] = fpy
                     fd[k0 + x, 2] = dx * fpy - dy * fpx
-            else:
-                for x in range(x0, x1 + 1):
-                    if direct:
-                        F[p, 0] += 0.0
-                        F[p, 1] += 0.0
-                        T[p] += 0.0
-                    else:
-                        fd[k0 + x, 0] = 0.0
-                        fd[k0 + x, 1] = 0.0
-                        fd[k0 + x, 2] = 0.0
+            if direct:
+                F[p, 0] = sfx
+                F[p, 1] = sfy
+                T[p] = stq
             s += 1
         if u == u1:
             break
@@ -432,7 +440,19 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
         ux = (jx + shift * gx) / rho
         uy = (jy + shift * gy) / rho
         b1 = 1.0 - bcell[u]
-        if b1 > 0.0:
+        k = kk[u]
+        if b1 > 0.0 and k < 0:
+            # an ordinary cell: f^c is what the fluid sweep has just written to
+            # its write slots (the AA rule; the same _collide of the same f, so
+            # the same figures as computing it here, without the arithmetic)
+            base = y * nxa + x
+            if parity == 0:
+                for q in range(9):
+                    out[q] = f[q] + b1 * (fl[OPPOSITE[q] * pl + base] - f[q])
+            else:
+                for q in range(9):
+                    out[q] = f[q] + b1 * (fl[q * pl + base + CY[q] * nxa + CX[q]] - f[q])
+        elif b1 > 0.0:
             o = _collide(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], gx, gy, par,
                          relax, forcing)
             out[0] = f[0] + b1 * (o[0] - f[0])
@@ -517,7 +537,6 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 fe[e, 0] = fpx
                 fe[e, 1] = fpy
                 te[e] = dx * fpy - dy * fpx
-        k = kk[u]
         if k >= 0:
             for q in range(9):
                 fl[wr[u, q]] = out[q] + corr_t[k, q] * rho
@@ -537,11 +556,11 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
 @njit(cache=True)
 def _post_chunk(ch, fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
                 interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-                fe, te, F, T, parity, nspans, nya, nxa, spans, dmom, fd):
+                fe, te, F, T, parity, nspans, nya, nxa, spans, fd):
     _cells(ch * CHUNK, min(nu, (ch + 1) * CHUNK), fl, buf, wr, kk, corr_t, status, ucell,
            ustart, e_pid, e_bp, bcell, interior, nx, ny, px, py, X, Y, U, V, OM, inside, op,
            fmode, par, relax, forcing, fe, te, F, T, False, parity, nya, nxa, nu, spans, nspans,
-           dmom, fd)
+           fd)
 
 
 @njit(cache=True, inline="always")
@@ -586,7 +605,7 @@ def _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, krow):
 @njit(cache=True, parallel=True, nogil=True)
 def post(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell, interior, nx,
          ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing, F, T, fe, te,
-         parity, nspans, nya, nxa, spans, dmom, fd, fsi, tsi, hfx, hfy, htorque, hist, krow):
+         parity, nspans, nya, nxa, spans, fd, fsi, tsi, hfx, hfy, htorque, hist, krow):
     """The mixed collision of the ``nu`` cells from their gathered populations,
     written to their write slots ``wr`` (plus the fluid's wall term
     ``corr_t[kk] * rho`` for cells with a table row ``kk >= 0``), and of the
@@ -603,7 +622,7 @@ def post(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
     for ch in prange(nch):
         _post_chunk(ch, fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
                     interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax,
-                    forcing, fe, te, F, T, parity, nspans, nya, nxa, spans, dmom, fd)
+                    forcing, fe, te, F, T, parity, nspans, nya, nxa, spans, fd)
     _reduce(nu, ustart, e_pid, fe, te, F, T, spans, nspans, fd)
     _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, krow)
 
@@ -611,7 +630,7 @@ def post(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
 @njit(cache=True, nogil=True)
 def post_serial(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp, bcell,
                 interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-                F, T, fe, te, parity, nspans, nya, nxa, spans, dmom, fd, fsi, tsi, hfx, hfy,
+                F, T, fe, te, parity, nspans, nya, nxa, spans, fd, fsi, tsi, hfx, hfy,
                 htorque, hist, krow):
     """:func:`post` on one thread, the forces added to ``F``, ``T`` directly (in
     the same order as :func:`post`'s reduction: the same figures to the bit;
@@ -619,7 +638,7 @@ def post_serial(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp,
     saves below ``PARALLEL_MIN_CELLS`` cells, and on one thread."""
     _cells(0, nu, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, bcell,
            interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
-           fe, te, F, T, True, parity, nya, nxa, nu, spans, nspans, dmom, fd)
+           fe, te, F, T, True, parity, nya, nxa, nu, spans, nspans, fd)
     _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, krow)
 
 
@@ -1078,44 +1097,6 @@ def _ring_cells(r0, r1, ring_e, cells, fracs, tau, mode, nx, parity, nya, nxa, k
 
 
 @njit(cache=True, nogil=True)
-def _span_moments(s0, s1, spans, parity, nya, nxa, fl, dmom):
-    """``dmom[k] = (rho, jx, jy)`` of the cells of spans s0 <= s < s1, read row by
-    row (the sums of :func:`_geo_entries` for DEEP_MOMENTS, in its order) from
-    the slots each population is read at by the AA rule: parity 0 (q, x),
-    parity 1 (opposite q, x - c_q); D2Q9 order 1 +x, 2 +y, 3 -x, 4 -y,
-    5 (+1, +1), 6 (-1, +1), 7 (-1, -1), 8 (+1, -1)."""
-    pl = nya * nxa
-    if parity == 0:
-        o1, o2, o3, o4 = pl, 2 * pl, 3 * pl, 4 * pl
-        o5, o6, o7, o8 = 5 * pl, 6 * pl, 7 * pl, 8 * pl
-    else:
-        o1 = 3 * pl - 1
-        o2 = 4 * pl - nxa
-        o3 = pl + 1
-        o4 = 2 * pl + nxa
-        o5 = 7 * pl - nxa - 1
-        o6 = 8 * pl - nxa + 1
-        o7 = 5 * pl + nxa + 1
-        o8 = 6 * pl + nxa - 1
-    for sp in range(s0, s1):
-        b0 = spans[sp, 0] * nxa + spans[sp, 1]
-        k0 = spans[sp, 5] - b0
-        for b in range(b0, b0 + spans[sp, 2] - spans[sp, 1] + 1):
-            f0 = fl[b]
-            f1 = fl[o1 + b]
-            f2 = fl[o2 + b]
-            f3 = fl[o3 + b]
-            f4 = fl[o4 + b]
-            f5 = fl[o5 + b]
-            f6 = fl[o6 + b]
-            f7 = fl[o7 + b]
-            f8 = fl[o8 + b]
-            dmom[k0 + b, 0] = f0 + f1 + f2 + f3 + f4 + f5 + f6 + f7 + f8
-            dmom[k0 + b, 1] = f1 - f3 + f5 - f6 - f7 + f8
-            dmom[k0 + b, 2] = f2 - f4 + f5 + f6 - f7 - f8
-
-
-@njit(cache=True, nogil=True)
 def _spans_prepare(cells, fracs, offsets, ids, nx, ny, px, py, X, Y, R, kind, zh_type, check_zh,
                    ucell, ustart, e_pid, spans, ring_e, counts):
     """First, serial part of :func:`geometry_spans`: ``(m, nr, ns)``: the number
@@ -1146,12 +1127,11 @@ def _spans_prepare(cells, fracs, offsets, ids, nx, ny, px, py, X, Y, R, kind, zh
 @njit(cache=True, nogil=True)
 def geometry_spans(cells, fracs, offsets, ids, tau, mode, nx, ny, px, py, X, Y, R, parity,
                    nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid, e_bp,
-                   bcell, interior, wr, kk, status, fl, buf, spans, dmom, ring_e, counts):
+                   bcell, interior, wr, kk, status, fl, buf, spans, ring_e, counts):
     """:func:`geometry_disjoint` with the deep interior cells taken out of the
     cell list as row spans (:func:`deep_spans`): the list keeps the other
     cells (the ring of partial and near-boundary cells, in their list order),
-    each span its rows' moments ``dmom[k] = (rho, jx, jy)`` (the sums of
-    ``DEEP_MOMENTS``) and ``spans[s, 3]``, the number of ring cells before its
+    each span ``spans[s, 3]``, the number of ring cells before its
     first cell in the lists (where :func:`_cells` takes it: the entry order, so
     the force sums are those of the per-cell path to the bit). ``counts`` =
     (spans, deep cells); (0, 0) where the spans do not apply (see
@@ -1169,21 +1149,16 @@ def geometry_spans(cells, fracs, offsets, ids, tau, mode, nx, ny, px, py, X, Y, 
         return m
     _ring_cells(0, nr, ring_e, cells, fracs, tau, mode, nx, parity, nya, nxa, kind, rd_t, wr_t,
                 ucell, ustart, e_bp, bcell, interior, wr, kk, status, fl, buf)
-    _span_moments(0, ns, spans, parity, nya, nxa, fl, dmom)
     return nr
-
-
-#: spans per work item of geometry_spans_parallel
-SPAN_CHUNK = 8
 
 
 @njit(cache=True, parallel=True, nogil=True)
 def geometry_spans_parallel(cells, fracs, offsets, ids, tau, mode, nx, ny, px, py, X, Y, R,
                             parity, nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart,
-                            e_pid, e_bp, bcell, interior, wr, kk, status, fl, buf, spans, dmom,
+                            e_pid, e_bp, bcell, interior, wr, kk, status, fl, buf, spans,
                             ring_e, counts):
-    """:func:`geometry_spans` over threads (chunks of ``CHUNK`` ring cells and
-    of ``SPAN_CHUNK`` spans); the same results."""
+    """:func:`geometry_spans` over threads (chunks of ``CHUNK`` ring cells);
+    the same results."""
     m, nr, ns = _spans_prepare(cells, fracs, offsets, ids, nx, ny, px, py, X, Y, R, kind,
                                zh_type, check_zh, ucell, ustart, e_pid, spans, ring_e, counts)
     if m < 0:
@@ -1196,16 +1171,10 @@ def geometry_spans_parallel(cells, fracs, offsets, ids, tau, mode, nx, ny, px, p
                          e_pid, e_bp, bcell, interior, wr, kk, status, fl, buf)
         return m
     nrc = (nr + CHUNK - 1) // CHUNK
-    nsc = (ns + SPAN_CHUNK - 1) // SPAN_CHUNK
-    for it in prange(nrc + nsc):
-        if it < nrc:
-            _ring_cells(it * CHUNK, min(nr, (it + 1) * CHUNK), ring_e, cells, fracs, tau, mode,
-                        nx, parity, nya, nxa, kind, rd_t, wr_t, ucell, ustart, e_bp, bcell,
-                        interior, wr, kk, status, fl, buf)
-        else:
-            j = it - nrc
-            _span_moments(j * SPAN_CHUNK, min(ns, (j + 1) * SPAN_CHUNK), spans, parity, nya, nxa,
-                          fl, dmom)
+    for it in prange(nrc):
+        _ring_cells(it * CHUNK, min(nr, (it + 1) * CHUNK), ring_e, cells, fracs, tau, mode, nx,
+                    parity, nya, nxa, kind, rd_t, wr_t, ucell, ustart, e_bp, bcell, interior, wr,
+                    kk, status, fl, buf)
     return nr
 
 
@@ -1218,7 +1187,7 @@ GEO_GROW = -(1 << 61)
 @njit(cache=True, nogil=True)
 def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode, nx, ny, px, py,
                   parity, nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid,
-                  e_bp, bcell, interior, wr, kk, status, fl, buf, spans, dmom, ring_e, counts,
+                  e_bp, bcell, interior, wr, kk, status, fl, buf, spans, ring_e, counts,
                   cells_buf, fracs_buf):
     """The whole geometry phase of moving particles with the ``sector_triangle``
     solid fraction in one call: :func:`lattice_state` into ``lp``; when the
@@ -1249,8 +1218,7 @@ def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode
     counts[2] = off[off.shape[0] - 1]
     return geometry_spans(cells, fracs, off, ids, tau, mode, nx, ny, px, py, X, Y, R, parity,
                           nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid,
-                          e_bp, bcell, interior, wr, kk, status, fl, buf, spans, dmom, ring_e,
-                          counts)
+                          e_bp, bcell, interior, wr, kk, status, fl, buf, spans, ring_e, counts)
 
 
 # ---------------------------------------------------------------------------

@@ -145,6 +145,9 @@ class LbmD2Q9(Component):
         self.force_field = kernels.dummy_force(self.dtype)
         self.parity = 0
         self._macro_step = -1
+        #: bulk spans of the next step only (skip_next_step), else None
+        self._next_spans = None
+        self._split_cur = np.empty((0, 3), np.int64)
 
     def _fields(self, sim):
         """rho and u computed once per step, whichever is asked first."""
@@ -164,8 +167,32 @@ class LbmD2Q9(Component):
             self._apply_ramps(self._ramps, sim.step_count)
             if sim.step_count + 1 >= max(r[3] for r in self._ramps):
                 self._ramps = []   # at full velocity from here on: nothing more to do
+        spans = self._next_spans
+        self._next_spans = None
         self.parity = kernels.step(self.kernels, self.f, self.parity, self.tables, self.par,
-                                   self.force_field)
+                                   self.force_field, spans)
+
+    def skip_next_step(self, cells, n) -> int:
+        """Leave the bulk cells ``cells[:n]`` (rows of (row, first column, last
+        column), inclusive, each run inside one bulk span; extra columns
+        ignored) out of the next step only: a coupling that overwrites their
+        whole result after the step (imb's deep interior cells) saves their
+        collision, and finds their populations untouched in their nine slots
+        (AA: a cell's read and write slots are the same nine). Returns the
+        number of cells that will be skipped (only bulk cells can be: the
+        caller checks it got what it asked for)."""
+        sp = self.tables.spans
+        if self._split_cur.shape[0] < sp.shape[0] + n:
+            m = sp.shape[0] + n + n // 4 + 16
+            self._split_cur = np.empty((m, 3), np.int64)
+            self._split_meta = np.zeros(4, np.int64)
+            self._split_nxt = np.empty(m, np.int64)
+            self._row_start = kernels.span_row_start(sp, self.f.shape[1])
+            self._row_head = np.full(self.f.shape[1] + 1, -1, np.int64)
+        k, removed = kernels.split_spans(sp, self._row_start, cells, n, self._split_cur,
+                                         self._split_meta, self._row_head, self._split_nxt)
+        self._next_spans = self._split_cur[:k]
+        return removed
 
     def macroscopic(self):
         """(rho (ny, nx), u (ny, nx, 2)) in lattice units, for the current state."""

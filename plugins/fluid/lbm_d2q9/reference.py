@@ -258,3 +258,25 @@ class ReferenceLBM:
             Fn[q] = np.where(from_solid, Fs[OPPOSITE[q]], Fn[q])
         Fn[:, self.solid] = 0.0
         self.F = Fn.astype(self.dtype)
+
+
+def split_spans_reference(spans, skip, nx, ny):
+    """NumPy twin of ``kernels.split_spans``: the bulk cells of ``spans`` (row,
+    x_begin, x_end exclusive) less the runs of ``skip`` (row, first, last
+    inclusive) that lie inside one span (others are ignored), as row runs in
+    row order; and how many cells were removed."""
+    keep = np.zeros((ny, nx), dtype=bool)
+    for y, a, b in np.asarray(spans)[:, :3]:
+        keep[y, a:b] = True
+    removed = 0
+    for y, a, b in np.asarray(skip)[:, :3]:
+        inside = any(sy == y and sa <= a and b < sb for sy, sa, sb in np.asarray(spans)[:, :3])
+        if inside:
+            keep[y, a:b + 1] = False
+            removed += b - a + 1
+    free = np.zeros((ny, nx + 2), dtype=np.int8)
+    free[:, 1:-1] = keep
+    d = np.diff(free, axis=1)
+    ys, xb = np.nonzero(d == 1)
+    _, xe = np.nonzero(d == -1)
+    return np.stack([ys, xb, xe], axis=1).astype(np.int64).reshape(-1, 3), removed

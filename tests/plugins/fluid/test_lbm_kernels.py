@@ -194,3 +194,88 @@ def test_split_bulk_special_kernels_match_fused_step(scene):
         p = K.step_split(b.ks, b.f, p, b.t, b.par, b.force)
     b.parity = p
     assert np.abs(a.populations() - b.populations()).max() < 1e-15
+
+
+def _runs(spans):
+    """Non-empty spans sorted by (row, begin): the cells a sweep covers."""
+    sp = spans[spans[:, 2] > spans[:, 1]]
+    return sp[np.lexsort((sp[:, 1], sp[:, 0]))]
+
+
+def test_split_spans_matches_reference():
+    """``split_spans`` (the bulk spans of one step less some cells) against its
+    NumPy twin, on bulk spans with obstacles: runs inside a span, at a span's
+    ends, a whole span, two runs in one span, runs on special cells (not
+    counted), in any order; called again with other runs (the previous ones
+    restored) and with none (the spans themselves)."""
+    nx, ny = 30, 12
+    solid = np.zeros((ny, nx), bool)
+    solid[3:5, 10:13] = True
+    solid[8, 20] = True
+    faces = {"west": "wall", "east": "wall", "south": "wall", "north": "wall"}
+    from lbdem.plugins.fluid.lbm_d2q9 import geometry as G
+    spans = G.build_tables(nx, ny, faces, solid_mask=solid).spans
+    row_start = K.span_row_start(spans, ny)
+    first = np.array([[3, 2, 5, 0], [3, 14, 16, 0], [3, 25, 28, 0], [6, 1, 28, 0],
+                      [8, 4, 6, 0], [8, 9, 12, 0], [8, 22, 23, 0], [4, 11, 11, 0],
+                      [0, 2, 6, 0], [10, 1, 1, 0]], np.int64)
+    # one run inside a span, one across a special cell (ignored), two in one span
+    second = np.array([[2, 5, 8, 0], [2, 5, 9, 0], [9, 10, 12, 0], [9, 1, 3, 0],
+                       [9, 6, 6, 0]], np.int64)
+    cur = np.empty((len(spans) + len(first), 3), np.int64)
+    scratch = (np.zeros(4, np.int64), np.full(ny + 1, -1, np.int64),
+               np.empty(len(first), np.int64))
+    rng = np.random.default_rng(4)
+    for skip in (first, first[rng.permutation(len(first))], second, second[::-1]):
+        k, removed = K.split_spans(spans, row_start, skip, len(skip), cur, *scratch)
+        assert (scratch[1] == -1).all()
+        ref, ref_removed = R.split_spans_reference(spans, skip, nx, ny)
+        assert np.array_equal(_runs(cur[:k]), ref)
+        assert removed == ref_removed
+    assert R.split_spans_reference(spans, first, nx, ny)[1] == 4 + 3 + 4 + 28 + 3 + 4 + 2 + 1
+    assert R.split_spans_reference(spans, second, nx, ny)[1] == 4 + 3 + 3 + 1
+    k, removed = K.split_spans(spans, row_start, first, 0, cur, *scratch)
+    assert k == len(spans) and np.array_equal(cur[:k], spans) and removed == 0
+
+
+@pytest.mark.parametrize("parity", [0, 1])
+def test_skipped_cells_keep_their_populations(parity):
+    """A step with cells left out (``step(..., spans=split)``, what a coupling
+    asks with ``skip_next_step``) is the full step elsewhere, to the bit, and
+    leaves the skipped cells' nine slots as they were (AA: a cell's read and
+    write slots are the same nine, in both parities)."""
+    faces, solid = SCENES["channel_obstacle"]
+    a = Sim(NX, NY, faces, collision="trt", force=(1e-5, -2e-5), solid=solid)
+    init = random_fields(NX, NY, seed=5)
+    a.init(*init)
+    a.run(parity)
+    b_f = a.f.copy()
+    # bulk cells: inside a span, a span's first cell, a span's whole extent
+    sp = a.t.spans
+    long = sp[sp[:, 2] - sp[:, 1] >= 4]
+    skip = np.array([[long[0, 0], long[0, 1] + 1, long[0, 2] - 2],
+                     [long[-1, 0], long[-1, 1], long[-1, 1]],
+                     [sp[len(sp) // 2, 0], sp[len(sp) // 2, 1], sp[len(sp) // 2, 2] - 1]],
+                    np.int64)
+    assert (a.t.kind[skip[:, 0], skip[:, 1]] == -1).all()
+    out = np.empty((len(sp) + len(skip), 3), np.int64)
+    k, removed = K.split_spans(sp, K.span_row_start(sp, NY), skip, len(skip), out,
+                               np.zeros(4, np.int64), np.full(NY + 1, -1, np.int64),
+                               np.empty(len(skip), np.int64))
+    assert removed == int((skip[:, 2] - skip[:, 1] + 1).sum())
+    full = a.f.copy()
+    K.step(a.ks, full, parity, a.t, a.par, a.force)
+    K.step(a.ks, b_f, parity, a.t, a.par, a.force, spans=out[:k])
+    nya, nxa = a.f.shape[1:]
+    touched = np.zeros(a.f.shape, bool)
+    for y, x0, x1 in skip:
+        for x in range(x0, x1 + 1):
+            for q in range(9):
+                if parity == 0:
+                    touched[q, y, x] = True
+                else:
+                    touched[OPPOSITE[q], y - CY[q], x - CX[q]] = True
+    assert touched.sum() == 9 * removed
+    assert np.array_equal(b_f[~touched], full[~touched])
+    assert np.array_equal(b_f[touched], a.f[touched])
+    assert not np.array_equal(full[touched], a.f[touched])
