@@ -31,6 +31,9 @@ from ..common import _NO_ROW, CouplingBase, CouplingError, scene_error
 from . import kernels as K
 from .config import IbConfig
 
+#: the fluid kernel variant's forcing, as ``forcing_delta`` takes it
+FORCING_CODE = {"none": 0, "simple": 1, "guo": 2}
+
 #: density ratio below which free particles are warned about (Uhlmann 2005)
 LIGHT_WARN = 1.2
 #: with multi-direct forcing (iterations > 1), the density ratio below which free
@@ -85,8 +88,8 @@ class Ib(CouplingBase):
         self.mark = np.full(self.nx * self.ny, -1, np.int32)
         self.nu = 0
         self.unodes = np.empty(0, np.int64)
-        self.noslip_error = 0.0
-        self.slip_unforced = 0.0
+        self._slip = np.zeros(2)
+        self._pconst = None
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
         self._stencil = None
@@ -100,7 +103,7 @@ class Ib(CouplingBase):
             # the slip of the fused path
             self._uprev_a = np.array([lp[2], lp[3], lp[4]], dtype=np.float64)
             self._lpa = np.empty((6, self.n))
-            self._slip = np.zeros(2)
+            self._imass = np.zeros((3, self.n))
             rho_f = float(sim.scene.components["fluid"][1].density)
             light = (self.p.flag == FREE) & (self.p.density < LIGHT_WARN * rho_f)
             if self.has_dem and cfg.internal_mass == "rigid_body" and light.any():
@@ -111,6 +114,17 @@ class Ib(CouplingBase):
             mdf = self._mdf_light(rho_f)
             if mdf is not None:
                 warnings.warn(mdf, stacklevel=2)
+
+    @property
+    def noslip_error(self) -> float:
+        """Max over the markers of |U_k - u(X_k)| after the last forcing iteration
+        (lattice units; this step's, read when asked)."""
+        return float(self._slip[0])
+
+    @property
+    def slip_unforced(self) -> float:
+        """The same before the forcing (the slip the fluid step alone would leave)."""
+        return float(self._slip[1])
 
     def _mdf_light(self, rho_f):
         """The warning for free particles lighter than MDF_FREE_WARN rho_f under
@@ -177,26 +191,23 @@ class Ib(CouplingBase):
 
     # -- the two phases -----------------------------------------------------------
     def _geometry_override(self, p) -> None:
-        """``spreading: override``: the whole geometry phase in one kernel call."""
+        """``spreading: override``: the geometry phase in one kernel call (markers,
+        stencils, node status, internal mass); the direct forcing runs after the
+        fluid step, from the fluid's result (:meth:`run_post_fluid`)."""
         st = self.st
         pa, u, cfg = self.p, self.units, self.config
         # a fixed marker set is kept (a spinning disk's markers turn with theta)
         remark = not (self.static and self._nm and not np.any(pa.omega != 0))
         un = self._un[0]
-        par = self.fluid.par
-        # fresh force arrays each step: the published ones are kept by the base
-        F = self._F = np.empty((self.n, 2))
-        T = self._T = np.empty(self.n)
+        fl = self.fluid.f.reshape(-1)
         while True:
             nm, nu, res = K.geometry_override(
-                self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd,
-                st.wr, st.corr, st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y,
-                pa.theta, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt,
-                self._lpa, remark, cfg.retraction, cfg.marker_spacing, self.width, self._mka,
-                self._mp, self._nm, self.mark, un, self._nu, self._st[0], self._st[1],
-                self._wr, self._corr, self._status, self._buf, self._node, self._marker,
-                cfg.iterations, float(par[4]), float(par[5]), float(par[6]), self._rigid,
-                self._uprev_a, F, T, self._slip)
+                p, st.nx, st.ny, st.kind, st.rd, st.wr, st.corr, st.zh_type, self.periodic[0],
+                self.periodic[1], pa.x, pa.y, pa.theta, pa.vx, pa.vy, pa.omega, pa.radius,
+                1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, remark, cfg.retraction,
+                cfg.marker_spacing, self.width, self._mka, self._mp, self._nm, self.mark, un,
+                self._nu, self._st[0], self._st[1], self._wr, self._corr, self._status, fl,
+                self._buf, self._node, self._rigid, self._uprev_a, self._imass)
             if res != 1:
                 break
             self._buffers(-nm)           # more markers than the arrays hold: grow, redo
@@ -205,15 +216,24 @@ class Ib(CouplingBase):
         self.unodes, self.nu = un, nu
         if res <= K.ERR_ZOU_HE:
             self._zou_he(un, res)
-        self.noslip_error, self.slip_unforced = float(self._slip[0]), float(self._slip[1])
         self._fnode = (self._node[3], self._node[4])
+        # fresh force arrays each step (the published ones are kept by the base), and
         # the post call's arguments, prepared here: after the fluid sweep every Python
         # object is out of the cache (a few microseconds of attribute lookups)
+        F = self._F = np.empty((self.n, 2))
+        T = self._T = np.empty(self.n)
         row = self.history_row()
-        self._post = (self.fluid.f.reshape(-1), self._buf, self._wr, self._corr, self._status,
-                      nu, un, p, st.nx, st.ny, st.nya, st.nxa, self._node, self.par_guo,
-                      st.relax, F, T, *self.si_factors(),
-                      pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
+        a = self._pconst
+        if a is None or a[0] is not self.fluid.par:
+            fsi, tsi = self.si_factors()
+            a = self._pconst = (self.fluid.par, FORCING_CODE[self.fluid.kernels.forcing],
+                                self.par_guo, st.relax, fsi, tsi)
+        self._post = (fl, self._buf, self._wr, self._corr, self._status, nu, un, p, st.nx,
+                      st.ny, st.nya, st.nxa, self._node, a[0], a[1], a[2], a[3],
+                      self._st[0], self._st[1], nm, self.width, self._mka, self._mp,
+                      self._marker, cfg.iterations, self._lpa, self.periodic[0],
+                      self.periodic[1], self._rigid, self._imass, F, T, self._slip, a[4],
+                      a[5], pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
 
     def _zou_he(self, unodes, res):
         c = int(unodes[K.ERR_ZOU_HE - res])
@@ -252,7 +272,8 @@ class Ib(CouplingBase):
         err, slip0 = K.direct_forcing(st_node, st_w, nm, self.width ** 2, nu, rho, jx, jy,
                                       float(par[4]), float(par[5]), float(par[6]), ud, vd, dv,
                                       self.config.iterations, fxn, fyn, Fx, Fy)
-        self.noslip_error, self.slip_unforced = float(err), float(slip0)
+        self._slip[0] = err
+        self._slip[1] = slip0
         K.clear_field(self.field, self.unodes, self.nu, self.nx)
         K.set_field(self.field, unodes, nu, fxn, fyn, self.nx)
         self.unodes, self.nu = unodes, nu

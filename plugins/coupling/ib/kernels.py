@@ -26,8 +26,9 @@ domain: the particle's reaction is computed from what was spread, so the
 momentum balance stays exact).
 
 Direct forcing, per step, from the pre-collision moments ``rho, j`` of the
-support nodes: the velocity without the IB force is ``u* = (j + g/2)/rho``
-(g the uniform body force, Guo's half-force shift); with the node force
+support nodes (with ``override`` taken from the fluid's result, see below):
+the velocity without the IB force is ``u* = (j + g/2)/rho`` (g the uniform
+body force, Guo's half-force shift); with the node force
 field ``f`` it is ``u = u* + f / (2 rho)``. Iteration ``m = 1..M`` (M = 1:
 plain direct forcing): interpolate ``u(X_k) = sum delta u``, add
 ``F_k += 2 rho_k (U_k - u(X_k))`` (``rho_k`` the interpolated density), spread
@@ -37,10 +38,16 @@ final force (what the fluid step will see at the markers).
 
 Spreading. ``force_field``: the node forces go into the fluid component's
 per-cell force field (its force-field kernel variant, over the whole grid).
-``override`` (default): the support nodes are gathered before the fluid step
-and, after it, recomputed with the Guo-forced collision of ``g + f`` and
-written over the fluid's result, so the fluid keeps its plain kernel and the
-cost scales with the support, not the grid. Both give the same populations.
+``override`` (default): the fluid keeps its plain kernel and the cost scales
+with the support, not the grid. After the fluid step, each ordinary support
+node's moments are taken from the fluid's own result f* (the collision keeps
+the mass and adds the body force g to the momentum: ``rho = sum f*``,
+``j = sum c f* - g``), the direct forcing runs on them, and the node's result
+becomes ``f* + (f*_Guo(g + f) - f*_fluid(g))``: the difference of the two
+collisions depends on the moments only (:func:`forcing_delta`), so no
+population is read before the fluid step (nodes next to a wall are: their
+result is recomputed with the wall terms). Both give the same populations, to
+round-off.
 
 Hydrodynamic force on particle p: ``-sum_nodes f`` of its markers, torque
 ``-sum_k (X_k - X_p) x F_k dV_k``; plus, with ``internal_mass: rigid_body``
@@ -56,7 +63,7 @@ import numpy as np
 from numba import njit
 
 from lbdem.plugins.coupling.common import lattice_into, publish_si
-from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
+from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide, _eq_pair, _src_guo, _src_simple
 from lbdem.plugins.fluid.lbm_d2q9.slots import (STATUS_OK, STATUS_SOLID, STATUS_ZOU_HE,
                                                 bulk_slot, slot_of)
 from lbdem.state.lattice import CX, CY
@@ -65,7 +72,7 @@ KERNELS = {"peskin2": 2, "peskin3": 3, "peskin4": 4}
 ERR_ZOU_HE = -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def phi(r, width):
     """1D discrete delta of support ``width`` (2, 3 or 4 points)."""
     a = abs(r)
@@ -175,50 +182,44 @@ NODE_ORDINARY = 3
 
 
 @njit(cache=True)
-def gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type,
-                   wr, corr, status, buf, rho, jx, jy):
-    """``spreading: override``: the pre-collision populations of the support nodes
-    for ``parity`` in ``buf`` and their moments; ``status`` per node
-    (``NODE_ORDINARY`` for a bulk cell, whose slots :func:`collide_support`
-    computes by the AA rule again; else ``slots.STATUS_*``, with the write slots and
-    wall terms of the fluid's tables in ``wr, corr``). The slots are those of
-    ``slots.cell_slots``, written out here so that the nodes' read slots are not
-    stored. Returns 0, or ``ERR_ZOU_HE - u`` for a Zou-He node."""
+def support_status(parity, unodes, nu, nx, kind, rd_t, wr_t, corr_t, zh_type, wr, corr, status,
+                   fl, buf, rho, jx, jy):
+    """``spreading: override``, before the fluid step: the status of each support
+    node (``NODE_ORDINARY`` for a bulk cell: nothing read, the post-pass takes
+    its populations from the fluid's result; ``slots.STATUS_*`` else). A node next
+    to a wall (``STATUS_OK``) has its pre-collision populations gathered into
+    ``buf``, its moments into ``rho, jx, jy`` and the write slots and wall terms
+    of the fluid's tables into ``wr, corr``; a solid
+    node gets rho 1, j 0. Returns 0, or ``ERR_ZOU_HE - u`` for a Zou-He node."""
     for u in range(nu):
         c = unodes[u]
         y = c // nx
         x = c - y * nx
         kk = kind[y, x]
+        if kk == -1:
+            status[u] = NODE_ORDINARY
+            continue
         if kk == -2:
             status[u] = STATUS_SOLID
             rho[u] = 1.0
             jx[u] = 0.0
             jy[u] = 0.0
             continue
+        if zh_type[kk] != 0:
+            status[u] = STATUS_ZOU_HE
+            return ERR_ZOU_HE - u
+        status[u] = STATUS_OK
         r = 0.0
         a = 0.0
         b = 0.0
-        if kk >= 0:
-            if zh_type[kk] != 0:
-                status[u] = STATUS_ZOU_HE
-                return ERR_ZOU_HE - u
-            status[u] = STATUS_OK
-            for q in range(9):
-                wr[u, q] = wr_t[parity, kk, q]
-                corr[u, q] = corr_t[kk, q]
-                v = fl[rd_t[parity, kk, q]]
-                buf[u, q] = v
-                r += v
-                a += CX[q] * v
-                b += CY[q] * v
-        else:
-            status[u] = NODE_ORDINARY
-            for q in range(9):
-                v = fl[bulk_slot(q, y, x, parity, True, nx, ny, nya, nxa)]
-                buf[u, q] = v
-                r += v
-                a += CX[q] * v
-                b += CY[q] * v
+        for q in range(9):
+            wr[u, q] = wr_t[parity, kk, q]
+            corr[u, q] = corr_t[kk, q]
+            v = fl[rd_t[parity, kk, q]]
+            buf[u, q] = v
+            r += v
+            a += CX[q] * v
+            b += CY[q] * v
         rho[u] = r
         jx[u] = a
         jy[u] = b
@@ -226,32 +227,155 @@ def gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, c
 
 
 @njit(cache=True)
-def collide_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, fxn, fyn,
-                    par, relax):
-    """``spreading: override``: the Guo-forced collision of the support nodes
-    with the total force ``g + f_IB`` (``par`` built for Guo forcing), written to
-    their write slots (stored by :func:`gather_support`, or by the AA rule for
-    ordinary cells): what the fluid's force-field kernel computes there."""
-    gx = par[4]
-    gy = par[5]
+def fluid_result_moments(fl, status, nu, unodes, parity, nx, ny, nya, nxa, gx, gy, rho, jx,
+                         jy):
+    """``spreading: override``, after the fluid step: the pre-collision moments
+    of each ordinary support node from the fluid's own result f* (its write
+    slots, by the AA rule): the collision keeps the mass and adds the fluid's
+    body force ``(gx, gy)`` (zero without forcing) to the momentum, so
+    ``rho = sum f*``, ``j = sum c f* - g``."""
+    pl = nya * nxa
     for u in range(nu):
-        st = status[u]
-        if st != STATUS_OK and st != NODE_ORDINARY:
-            continue
-        rho = 0.0
-        for q in range(9):
-            rho += buf[u, q]
-        o = _collide(buf[u, 0], buf[u, 1], buf[u, 2], buf[u, 3], buf[u, 4], buf[u, 5],
-                     buf[u, 6], buf[u, 7], buf[u, 8], gx + fxn[u], gy + fyn[u], par, relax, 2)
-        if st == STATUS_OK:
-            for q in range(9):
-                fl[wr[u, q]] = o[q] + corr[u, q] * rho
+        if status[u] != NODE_ORDINARY:
             continue
         c = unodes[u]
         y = c // nx
         x = c - y * nx
-        for q in range(9):
-            fl[bulk_slot(q, y, x, parity, False, nx, ny, nya, nxa)] = o[q]
+        # the write slots of the AA rule (no wrap: see correct_support)
+        b = y * nxa + x
+        if parity == 0:
+            f1, f2, f3, f4 = fl[3 * pl + b], fl[4 * pl + b], fl[pl + b], fl[2 * pl + b]
+            f5, f6, f7, f8 = fl[7 * pl + b], fl[8 * pl + b], fl[5 * pl + b], fl[6 * pl + b]
+        else:
+            f1 = fl[pl + b + 1]
+            f2 = fl[2 * pl + b + nxa]
+            f3 = fl[3 * pl + b - 1]
+            f4 = fl[4 * pl + b - nxa]
+            f5 = fl[5 * pl + b + nxa + 1]
+            f6 = fl[6 * pl + b + nxa - 1]
+            f7 = fl[7 * pl + b - nxa - 1]
+            f8 = fl[8 * pl + b - nxa + 1]
+        rho[u] = fl[b] + f1 + f2 + f3 + f4 + f5 + f6 + f7 + f8
+        jx[u] = (f1 - f3 + f5 - f6 - f7 + f8) - gx
+        jy[u] = (f2 - f4 + f5 + f6 - f7 - f8) - gy
+
+
+@njit(cache=True, inline="always")
+def _pair_delta(r, w, cu0, cu1, cf0, cf1, base0, base1, uf0, uf1, par_f, forcing_f, par_g):
+    """One opposite pair of :func:`forcing_delta`: (delta_q, delta_opp)."""
+    ep0, em0 = _eq_pair(r, cu0, base0, par_f)
+    ep1, em1 = _eq_pair(r, cu1, base1, par_g)
+    if forcing_f == 2:
+        sp0, sm0 = _src_guo(w, cu0, cf0, uf0, par_f)
+    elif forcing_f == 1:
+        sp0, sm0 = _src_simple(w, cf0, par_f)
+    else:
+        sp0 = 0.0
+        sm0 = 0.0
+    sp1, sm1 = _src_guo(w, cu1, cf1, uf1, par_g)
+    dp = par_g[0] * (ep1 - ep0) + (sp1 - sp0)
+    dm = par_g[1] * (em1 - em0) + (sm1 - sm0)
+    return dp + dm, dp - dm
+
+
+@njit(cache=True, inline="always")
+def forcing_delta(rho, jx, jy, fx, fy, par_f, forcing_f, par_g):
+    """``f*_Guo(g + f_IB) - f*_fluid(g)``: what the Guo-forced collision with the
+    IB force ``(fx, fy)`` added to the body force ``par_g[4:6]`` gives at a node
+    minus what the fluid's own collision gave (its forcing ``forcing_f``: 0
+    none, 1 simple, 2 Guo, with ``par_f`` and its force ``par_f[4:6]``; the
+    forced one with ``par_g``, Guo, the same rates).
+    Both collisions are ``f - omega+ (f+ - f^eq+) - omega- (f- - f^eq-) + S``
+    (BGK: omega+ = omega-), so the difference depends on the node's moments
+    ``rho, j`` only, not on its populations: ``omega+ d(f^eq+) + omega-
+    d(f^eq-) + dS``, the rest population closing the mass (as ``_collide``).
+    Returns the nine differences (D2Q9 order)."""
+    gx = par_f[4]
+    gy = par_f[5]
+    inv = par_f[14] / rho
+    if forcing_f == 2:
+        ux0 = (jx + par_f[13] * gx) * inv
+        uy0 = (jy + par_f[13] * gy) * inv
+    else:
+        ux0 = jx * inv
+        uy0 = jy * inv
+    Gx = par_g[4] + fx
+    Gy = par_g[5] + fy
+    ux1 = (jx + par_g[13] * Gx) * inv
+    uy1 = (jy + par_g[13] * Gy) * inv
+    base0 = par_f[14] - par_f[12] * (ux0 * ux0 + uy0 * uy0)
+    base1 = par_g[14] - par_g[12] * (ux1 * ux1 + uy1 * uy1)
+    uf0 = par_f[10] * (ux0 * gx + uy0 * gy)
+    uf1 = par_g[10] * (ux1 * Gx + uy1 * Gy)
+    w1 = par_g[8]
+    w2 = par_g[9]
+    r1 = w1 * rho
+    r2 = w2 * rho
+    # (1, 3): c = (1, 0); (2, 4): c = (0, 1); (5, 7): c = (1, 1); (6, 8): c = (-1, 1)
+    d1, d3 = _pair_delta(r1, w1, ux0, ux1, gx, Gx, base0, base1, uf0, uf1, par_f, forcing_f,
+                         par_g)
+    d2, d4 = _pair_delta(r1, w1, uy0, uy1, gy, Gy, base0, base1, uf0, uf1, par_f, forcing_f,
+                         par_g)
+    d5, d7 = _pair_delta(r2, w2, ux0 + uy0, ux1 + uy1, gx + gy, Gx + Gy, base0, base1, uf0,
+                         uf1, par_f, forcing_f, par_g)
+    d6, d8 = _pair_delta(r2, w2, uy0 - ux0, uy1 - ux1, gy - gx, Gy - Gx, base0, base1, uf0,
+                         uf1, par_f, forcing_f, par_g)
+    d0 = -((d1 + d3) + (d2 + d4) + ((d5 + d7) + (d6 + d8)))
+    return d0, d1, d2, d3, d4, d5, d6, d7, d8
+
+
+@njit(cache=True)
+def correct_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, rho, jx,
+                    jy, fxn, fyn, par_f, forcing_f, par_g, relax):
+    """``spreading: override``, after the fluid step: the support nodes' result
+    with the IB force: an ordinary node's fluid result (in place, read again:
+    :func:`fluid_result_moments` has just brought its lines into the cache)
+    plus :func:`forcing_delta`; a node next to a
+    wall gets the Guo-forced collision of its gathered populations with its
+    wall terms. Written to the
+    nodes' write slots. The same populations as recomputing every node's
+    collision, to round-off (the fluid's result is its fastmath arithmetic)."""
+    gx = par_g[4]
+    gy = par_g[5]
+    pl = nya * nxa
+    for u in range(nu):
+        st = status[u]
+        if st == NODE_ORDINARY:
+            d0, d1, d2, d3, d4, d5, d6, d7, d8 = forcing_delta(rho[u], jx[u], jy[u], fxn[u],
+                                                               fyn[u], par_f, forcing_f, par_g)
+            c = unodes[u]
+            y = c // nx
+            x = c - y * nx
+            # the write slots of the AA rule (an ordinary cell is never on the
+            # domain border: no wrap): parity 0 (opposite q, x), 1 (q, x + c_q)
+            b = y * nxa + x
+            if parity == 0:
+                i1, i2, i3, i4 = 3 * pl + b, 4 * pl + b, pl + b, 2 * pl + b
+                i5, i6, i7, i8 = 7 * pl + b, 8 * pl + b, 5 * pl + b, 6 * pl + b
+            else:
+                i1, i2, i3, i4 = pl + b + 1, 2 * pl + b + nxa, 3 * pl + b - 1, 4 * pl + b - nxa
+                i5 = 5 * pl + b + nxa + 1
+                i6 = 6 * pl + b + nxa - 1
+                i7 = 7 * pl + b - nxa - 1
+                i8 = 8 * pl + b - nxa + 1
+            fl[b] += d0
+            fl[i1] += d1
+            fl[i2] += d2
+            fl[i3] += d3
+            fl[i4] += d4
+            fl[i5] += d5
+            fl[i6] += d6
+            fl[i7] += d7
+            fl[i8] += d8
+        elif st == STATUS_OK:
+            r = 0.0
+            for q in range(9):
+                r += buf[u, q]
+            o = _collide(buf[u, 0], buf[u, 1], buf[u, 2], buf[u, 3], buf[u, 4], buf[u, 5],
+                         buf[u, 6], buf[u, 7], buf[u, 8], gx + fxn[u], gy + fyn[u], par_g,
+                         relax, 2)
+            for q in range(9):
+                fl[wr[u, q]] = o[q] + corr[u, q] * r
 
 
 @njit(cache=True)
@@ -260,9 +384,18 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
     """Multi-direct forcing; fills the node forces ``fxn, fyn`` (nu) and the
     marker force densities ``Fx, Fy`` (nm). Returns (no-slip error after the
     last iteration, slip before forcing), both max over markers."""
+    # per node, once: the velocity without the IB force and the half-force
+    # factor (u = u* + f / (2 rho)), so the interpolations divide by nothing
+    usx = np.empty(nu)
+    usy = np.empty(nu)
+    half = np.empty(nu)
     for u in range(nu):
         fxn[u] = 0.0
         fyn[u] = 0.0
+        inv = 1.0 / rho[u]
+        usx[u] = (jx[u] + shift * gx) * inv
+        usy[u] = (jy[u] + shift * gy) * inv
+        half[u] = 0.5 * inv
     for k in range(nm):
         Fx[k] = 0.0
         Fy[k] = 0.0
@@ -279,10 +412,9 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
                 if u < 0:
                     continue
                 w = st_w[k, s]
-                r = rho[u]
-                ui += w * (jx[u] + shift * gx + 0.5 * fxn[u]) / r
-                vi += w * (jy[u] + shift * gy + 0.5 * fyn[u]) / r
-                ri += w * r
+                ui += w * (usx[u] + half[u] * fxn[u])
+                vi += w * (usy[u] + half[u] * fyn[u])
+                ri += w * rho[u]
             ex = ud[k] - ui
             ey = vd[k] - vi
             e = math.sqrt(ex * ex + ey * ey)
@@ -400,22 +532,19 @@ def markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp):
 # ``spreading: override`` in one call per phase (the component's path): the kernels
 # above, in order
 @njit(cache=True)
-def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px,
-                      py, x, y, theta, vx, vy, omega, radius, inv_dx, k, dt, lp, remark,
-                      retraction, spacing, width, mk, mp, nm, mark, unodes, nu, st_node, st_w,
-                      wr, corr, status, buf, node, marker, iters, gx, gy, shift, rigid,
-                      uprev, F, T, slip):
+def geometry_override(parity, nx, ny, kind, rd_t, wr_t, corr_t, zh_type, px, py, x, y, theta,
+                      vx, vy, omega, radius, inv_dx, k, dt, lp, remark, retraction, spacing,
+                      width, mk, mp, nm, mark, unodes, nu, st_node, st_w, wr, corr, status, fl,
+                      buf, node, rigid, uprev, imass):
     """The geometry phase of ``spreading: override``: the lattice state
     ``lp[0:6] = (x, y) / dx, (vx, vy) dt / dx, omega dt, radius / dx``
     (``CouplingBase.lattice_particles``); with ``remark`` the markers on the circles
     of radius ``max(R - retraction, 1/2)`` (:func:`markers_into` into the rows of
     ``mk``: x, y, u, v, dV; owners ``mp``) and their stencils (:func:`stencils`),
     else the ``nm`` markers and ``nu`` support nodes already there (fixed
-    particles); :func:`gather_support` into ``buf`` and the rows rho, jx, jy of
-    ``node``; :func:`direct_forcing` (node forces in the rows fx, fy of ``node``,
-    marker forces in the rows of ``marker``; ``slip`` = no-slip error after it,
-    slip before it); the reactions on F, T (zeroed first) and, with ``rigid``, the
-    internal-mass terms against the previous velocities ``uprev`` (updated).
+    particles); :func:`support_status` (only nodes next to a wall are read before
+    the fluid step); with ``rigid``, the internal-mass terms against the previous
+    velocities ``uprev`` (updated) into ``imass`` (rows fx, fy, torque).
 
     Returns (markers, support nodes, code): code 0, ``ERR_ZOU_HE - u`` for a
     Zou-He support node, or 1 when the marker arrays are too short (markers is
@@ -437,29 +566,16 @@ def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh
         if nm < 0:
             return nm, 0, 1
         nu = stencils(mk[0], mk[1], nm, width, nx, ny, px, py, mark, unodes, st_node, st_w)
-    res = gather_support(fl, parity, unodes, nu, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t,
-                         zh_type, wr, corr, status, buf, node[0], node[1], node[2])
+    res = support_status(parity, unodes, nu, nx, kind, rd_t, wr_t, corr_t, zh_type, wr, corr,
+                         status, fl, buf, node[0], node[1], node[2])
     if res < 0:
         return nm, nu, res
-    S = width * width
-    err, slip0 = direct_forcing(st_node, st_w, nm, S, nu, node[0], node[1], node[2], gx, gy,
-                                shift, mk[2], mk[3], mk[4], iters, node[3], node[4], marker[0],
-                                marker[1])
-    slip[0] = err
-    slip[1] = slip0
     for i in range(n):
-        F[i, 0] = 0.0
-        F[i, 1] = 0.0
-        T[i] = 0.0
-    reactions(st_node, st_w, nm, S, mp, mk[0], mk[1], X, Y, marker[0], marker[1], mk[4], nx,
-              ny, px, py, F, T)
-    if rigid:
-        for i in range(n):
+        if rigid:
             area = math.pi * R[i] * R[i]
-            F[i, 0] += area * (U[i] - uprev[0, i])
-            F[i, 1] += area * (V[i] - uprev[1, i])
-            T[i] += 0.5 * area * R[i] * R[i] * (W[i] - uprev[2, i])
-    for i in range(n):
+            imass[0, i] = area * (U[i] - uprev[0, i])
+            imass[1, i] = area * (V[i] - uprev[1, i])
+            imass[2, i] = 0.5 * area * R[i] * R[i] * (W[i] - uprev[2, i])
         uprev[0, i] = U[i]
         uprev[1, i] = V[i]
         uprev[2, i] = W[i]
@@ -467,11 +583,38 @@ def geometry_override(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh
 
 
 @njit(cache=True)
-def post_override(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node, par,
-                  relax, F, T, fsi, tsi, hfx, hfy, htorque, hist_row):
-    """The post phase of ``spreading: override``: :func:`collide_support` with the
-    node forces of :func:`geometry_override`, and the forces in SI with the history
-    row (``common.publish_si``)."""
-    collide_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node[3],
-                    node[4], par, relax)
+def post_override(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node, par_f,
+                  forcing_f, par_g, relax, st_node, st_w, nm, width, mk, mp, marker, iters, lp,
+                  px, py, rigid, imass, F, T, slip, fsi, tsi, hfx, hfy, htorque, hist_row):
+    """The post phase of ``spreading: override``: the support nodes' moments from
+    the fluid's result (:func:`fluid_result_moments`; nodes next to a wall were
+    read before the step), :func:`direct_forcing` (node forces in the rows fx, fy
+    of ``node``, marker forces in the rows of ``marker``; ``slip`` = no-slip error
+    after it, slip before it), the reactions on F, T (zeroed first) plus, with
+    ``rigid``, the internal-mass terms ``imass``; :func:`correct_support`; the
+    forces in SI with the history row (``common.publish_si``)."""
+    gx = par_f[4]
+    gy = par_f[5]
+    fluid_result_moments(fl, status, nu, unodes, parity, nx, ny, nya, nxa, gx, gy, node[0],
+                         node[1], node[2])
+    S = width * width
+    err, slip0 = direct_forcing(st_node, st_w, nm, S, nu, node[0], node[1], node[2], gx, gy,
+                                par_f[6], mk[2], mk[3], mk[4], iters, node[3], node[4],
+                                marker[0], marker[1])
+    slip[0] = err
+    slip[1] = slip0
+    n = F.shape[0]
+    for i in range(n):
+        F[i, 0] = 0.0
+        F[i, 1] = 0.0
+        T[i] = 0.0
+    reactions(st_node, st_w, nm, S, mp, mk[0], mk[1], lp[0], lp[1], marker[0], marker[1], mk[4],
+              nx, ny, px, py, F, T)
+    if rigid:
+        for i in range(n):
+            F[i, 0] += imass[0, i]
+            F[i, 1] += imass[1, i]
+            T[i] += imass[2, i]
+    correct_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node[0],
+                    node[1], node[2], node[3], node[4], par_f, forcing_f, par_g, relax)
     publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row)
