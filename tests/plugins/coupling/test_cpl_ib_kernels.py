@@ -129,3 +129,39 @@ def test_markers_kernel_matches_its_numpy_twin():
         # the areas of a circle's markers add up to its circumference
         np.testing.assert_allclose(np.bincount(got[5], weights=got[4]), 2 * np.pi * R,
                                    rtol=1e-14)
+
+
+@pytest.mark.parametrize("collision", ["bgk", "trt"])
+@pytest.mark.parametrize("fluid_forcing", ["none", "simple", "guo"])
+def test_forcing_delta_is_the_difference_of_the_two_collisions(collision, fluid_forcing):
+    """``forcing_delta(rho, j, f_IB)`` (the override path's correction of the
+    fluid's result) against the NumPy reference collision (fluid reference.py:
+    BGK/TRT, forcing none / simple / Guo; Guo 2002 for the forced one): the
+    Guo-forced collision with ``g + f_IB`` minus the fluid's own collision with
+    ``g``, for random populations, to the round-off of the two collisions
+    (populations up to 0.44, whose ulp is 5.6e-17: 1e-15); it depends on the
+    moments only."""
+    from lbdem.plugins.fluid.lbm_d2q9 import kernels as FK
+    from lbdem.plugins.fluid.lbm_d2q9.reference import ReferenceLBM
+    rng = np.random.default_rng(7)
+    ny, nx = 3, 4
+    F = (1.0 / 9.0) * (1.0 + 0.3 * rng.random((9, ny, nx)))
+    g = (2e-5, -3e-5)
+    f_ib = 1e-3 * rng.standard_normal((2, ny, nx))
+    tau = 0.7
+    fluid = ReferenceLBM(nx, ny, FACES_PERIODIC, tau, collision, fluid_forcing, force=g)
+    forced = ReferenceLBM(nx, ny, FACES_PERIODIC, tau, collision, "guo", force=g,
+                          force_field=f_ib)
+    want = forced._collide(F)[0] - fluid._collide(F)[0]
+    omp, omm = FK.rates(tau, collision)
+    par_f = FK.make_params(np.float64, omp, omm, *g, forcing=fluid_forcing)
+    par_g = FK.make_params(np.float64, omp, omm, *g, forcing="guo")
+    code = {"none": 0, "simple": 1, "guo": 2}[fluid_forcing]
+    rho = F.sum(axis=0)
+    jx = sum(CXQ * F[q] for q, CXQ in enumerate((0, 1, 0, -1, 0, 1, -1, -1, 1)))
+    jy = sum(CYQ * F[q] for q, CYQ in enumerate((0, 0, 1, 0, -1, 1, 1, -1, -1)))
+    for y in range(ny):
+        for x in range(nx):
+            got = K.forcing_delta(rho[y, x], jx[y, x], jy[y, x], f_ib[0, y, x], f_ib[1, y, x],
+                                  par_f, code, par_g)
+            np.testing.assert_allclose(got, want[:, y, x], rtol=0, atol=1e-15)
