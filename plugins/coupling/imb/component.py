@@ -449,16 +449,16 @@ class Imb(CouplingBase):
         """Lattice momentum per step the uniform body force puts into the fluid:
         ``g * sum_cells (1 - B)`` (fully covered cells get none)."""
         gx, gy = (float(v) for v in self.fluid.par[4:6])
+        b = self.bcell[:self.nu]
         if self.ndeep:
-            # the spans' cells are not in bcell: B of every list entry, in list
-            # order (bcell of the per-cell path, the same sum)
-            eps = np.minimum(self._fb[:self._m], 1.0)
-            if self.wmode == K.WEIGHT_B2:
-                a = self.tau - 0.5
-                eps = eps * a / ((1.0 - eps) + a)
-            w = self.nx * self.ny - float(eps.sum())
+            # the spans' deep cells are not in bcell: B = 1 each
+            covered = float(b.sum()) + self.ndeep
         else:
-            w = self.nx * self.ny - float(self.bcell[:self.nu].sum())
+            # the per-cell path's deep cells counted the same way (the same sum)
+            deep = self.interior[:self.nu] == K.DEEP_MOMENTS
+            covered = (float(b[~deep].sum()) + int(deep.sum()) if deep.any()
+                       else float(b.sum()))
+        w = self.nx * self.ny - covered
         return np.array([gx * w, gy * w])
 
     def describe(self):

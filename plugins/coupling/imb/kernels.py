@@ -467,10 +467,8 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
         else:
             for q in range(9):
                 out[q] = f[q]
-        usq = 1.5 * (ux * ux + uy * uy)
-        for q in range(9):
-            cu = 3.0 * (CX[q] * ux + CY[q] * uy)
-            feq[q] = W[q] * rho * (1.0 + cu + 0.5 * cu * cu - usq)
+        (feq[0], feq[1], feq[2], feq[3], feq[4], feq[5], feq[6], feq[7],
+         feq[8]) = _equilibrium_by_pairs(rho, ux, uy)
         xc = x + 0.5
         yc = y + 0.5
         opc = OP_EQUILIBRIUM_SWAP if interior[u] else op
@@ -485,25 +483,22 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 dy -= ny * math.floor(dy / ny + 0.5)
             us = U[p] - OM[p] * dy
             vs = V[p] + OM[p] * dx
-            ussq = 1.5 * (us * us + vs * vs)
+            # f^eq(rho, u_s) by opposite pairs
+            (eq[0], eq[1], eq[2], eq[3], eq[4], eq[5], eq[6], eq[7],
+             eq[8]) = _equilibrium_by_pairs(rho, us, vs)
             if opc == OP_NEBB:
                 for q in range(9):
-                    cus = 3.0 * (CX[q] * us + CY[q] * vs)
                     qo = OPPOSITE[q]
-                    om[q] = (f[qo] - f[q] + W[q] * rho * (1.0 + cus + 0.5 * cus * cus - ussq)
-                             - feq[qo])
+                    om[q] = f[qo] - f[q] + eq[q] - feq[qo]
             elif opc == OP_SUPERPOSITION:
                 for q in range(9):
-                    cus = 3.0 * (CX[q] * us + CY[q] * vs)
                     qo = OPPOSITE[q]
                     nq = f[q] - feq[q]
                     no = f[qo] - feq[qo]
-                    om[q] = (W[q] * rho * (1.0 + cus + 0.5 * cus * cus - ussq) - f[q] + nq
-                             - 0.5 * omp * (nq + no) - 0.5 * omm * (nq - no))
+                    om[q] = (eq[q] - f[q] + nq - 0.5 * omp * (nq + no) - 0.5 * omm * (nq - no))
             else:
                 for q in range(9):
-                    cus = 3.0 * (CX[q] * us + CY[q] * vs)
-                    om[q] = W[q] * rho * (1.0 + cus + 0.5 * cus * cus - ussq) - f[q]
+                    om[q] = eq[q] - f[q]
             for q in range(9):
                 out[q] += bp * om[q]
             if fmode == FORCE_PAPER:
@@ -946,6 +941,24 @@ def _deep(x, ay, Xp, R2):
     return ax * ax + ay * ay <= R2
 
 
+@njit(cache=True, inline="always")
+def _deep_row(y, Xp, Yp, R2):
+    """The deep interior cells ``xa <= x <= xb`` of row ``y`` (unwrapped) of
+    the disk at ``(Xp, Yp)``, ``R2 = R^2`` (the test of :func:`build_cells`,
+    monotone in ``|dx|``); ``xa > xb`` when the row has none."""
+    ay = abs(y + 0.5 - Yp) + 1.5
+    if 2.25 + ay * ay > R2:
+        return 1, 0
+    h = math.sqrt(R2 - ay * ay) - 1.5
+    xa = int(math.floor(Xp - 0.5 - h)) - 1
+    xb = int(math.ceil(Xp - 0.5 + h)) + 1
+    while xa <= xb and not _deep(xa, ay, Xp, R2):
+        xa += 1
+    while xb >= xa and not _deep(xb, ay, Xp, R2):
+        xb -= 1
+    return xa, xb
+
+
 @njit(cache=True, nogil=True)
 def deep_spans(n, ids, X, Y, R, nx, ny, px, py, kind, spans, pso):
     """Rows of deep interior cells of each particle ``ids[i]``: the cells whose
@@ -971,16 +984,7 @@ def deep_spans(n, ids, X, Y, R, nx, ny, px, py, kind, spans, pso):
         yhi = int(math.ceil(Yp + R[p])) + 1
         last = -1
         for y in range(ylo, yhi + 1):
-            ay = abs(y + 0.5 - Yp) + 1.5
-            if 2.25 + ay * ay > R2:
-                continue
-            h = math.sqrt(R2 - ay * ay) - 1.5
-            xa = int(math.floor(Xp - 0.5 - h)) - 1
-            xb = int(math.ceil(Xp - 0.5 + h)) + 1
-            while xa <= xb and not _deep(xa, ay, Xp, R2):
-                xa += 1
-            while xb >= xa and not _deep(xb, ay, Xp, R2):
-                xb -= 1
+            xa, xb = _deep_row(y, Xp, Yp, R2)
             if xa > xb:
                 continue
             if last >= 0 and y != last + 1:
@@ -1178,6 +1182,121 @@ def geometry_spans_parallel(cells, fracs, offsets, ids, tau, mode, nx, ny, px, p
     return nr
 
 
+@njit(cache=True, nogil=True)
+def ring_lists(X, Y, R, nx, ny, px, py, kind, zh_type, check_zh, cells_buf, fracs_buf, ucell,
+               ustart, e_pid, ring_e, spans, counts):
+    """The ``sector_triangle`` fractions of every disk (its patch, as
+    ``cell_lists`` computes it) taken straight into the ring list and the deep
+    row spans, without the full lists: what ``cell_lists`` + :func:`_geo_prepare`
+    + :func:`deep_spans` + :func:`_span_filter` give, in the same order (so the
+    post-pass and its force sums are the same to the bit), without writing,
+    walking and filtering the deep interior cells.
+
+    ``cells_buf[r]``, ``fracs_buf[r]`` the ring cells (the other cells with a
+    fraction > 0, in list order), ``ring_e[r] = r``, ``e_pid[r]`` their
+    particle; ``spans`` as :func:`deep_spans` with ``spans[s, 3]`` the ring
+    cells before span s; ``counts`` = (spans, deep cells, entries). Returns the
+    number of ring cells; ``-1 - r`` for a ring cell on a Zou-He node (with
+    ``check_zh``; ``ucell[r]``, ``ustart[r]`` set); RING_FALLBACK where the
+    spans do not apply (the conditions of :func:`deep_spans` and
+    :func:`_span_filter`): the caller takes the full lists then."""
+    n = X.shape[0]
+    wmax = 1
+    hmax = 1
+    for p in range(n):
+        if (px and 2.0 * R[p] + 2.0 >= nx) or (py and 2.0 * R[p] + 2.0 >= ny):
+            return RING_FALLBACK
+        _, _, w, h = _sf_common.bbox(X[p], Y[p], R[p])
+        wmax = max(wmax, w)
+        hmax = max(hmax, h)
+    pbuf = np.empty(wmax * hmax)
+    work = np.empty(28 * max(wmax, hmax))
+    spre_buf = np.empty((wmax + 1) * (hmax + 1))
+    nr = 0
+    ns = 0
+    kd = 0
+    ustart[0] = 0
+    for p in range(n):
+        i0, j0, w, h = _sf_common.bbox(X[p], Y[p], R[p])
+        patch = pbuf[:w * h].reshape((h, w))
+        patch[:, :] = 0.0
+        spre = spre_buf[:(w + 1) * (h + 1)].reshape((w + 1, h + 1))
+        _sector_triangle.patch_fractions(X[p], Y[p], R[p], i0, j0, patch, work, spre)
+        Xp = X[p]
+        Yp = Y[p]
+        R2 = R[p] * R[p]
+        if px:
+            ii_lo = 0
+            ii_hi = w
+        else:
+            ii_lo = max(0, -i0)
+            ii_hi = min(w, nx - i0)
+        last = -1
+        for jj in range(h):
+            j = j0 + jj
+            xa, xb = _deep_row(j, Xp, Yp, R2)
+            if py:
+                jw = j % ny
+            elif (j < 0 or j >= ny) and xa > xb:
+                continue
+            else:
+                jw = j
+            if xa <= xb:
+                # the checks of deep_spans and _span_filter
+                if last >= 0 and j != last + 1:
+                    return RING_FALLBACK
+                last = j
+                if j < 0 or j >= ny or xa < 0 or xb >= nx or xa < i0 or xb >= i0 + w:
+                    return RING_FALLBACK
+                for x in range(xa, xb + 1):
+                    if kind[j, x] != -1 or patch[jj, x - i0] < FULL:
+                        return RING_FALLBACK
+                if ns >= spans.shape[0]:
+                    return RING_FALLBACK
+            row = jw * nx
+            ii = ii_lo
+            while ii < ii_hi:
+                i = i0 + ii
+                if i == xa and xa <= xb:
+                    spans[ns, 0] = j
+                    spans[ns, 1] = xa
+                    spans[ns, 2] = xb
+                    spans[ns, 3] = nr
+                    spans[ns, 4] = p
+                    spans[ns, 5] = kd
+                    kd += xb - xa + 1
+                    ns += 1
+                    ii += xb - xa + 1
+                    continue
+                f = patch[jj, ii]
+                ii += 1
+                if f <= 0.0:
+                    continue
+                if px:
+                    i = i % nx
+                c = row + i
+                if check_zh:
+                    k = kind[jw, i]
+                    if k >= 0 and zh_type[k] != 0:
+                        ucell[nr] = c
+                        ustart[nr] = nr
+                        e_pid[nr] = p
+                        return -1 - nr
+                cells_buf[nr] = c
+                fracs_buf[nr] = f
+                ring_e[nr] = nr
+                e_pid[nr] = p
+                nr += 1
+    counts[0] = ns
+    counts[1] = kd
+    counts[2] = nr + kd
+    return nr
+
+
+#: :func:`ring_lists`: the deep spans do not apply this step
+RING_FALLBACK = -(1 << 60)
+
+
 #: :func:`geometry_step`: the boxes are not disjoint (nothing done but the lattice state)
 GEO_NOT_DISJOINT = -(1 << 62)
 #: :func:`geometry_step`: buffers too small (``counts[2]`` entries needed), nothing done
@@ -1213,6 +1332,16 @@ def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode
             or need + 1 > ustart.shape[0]):
         counts[2] = need
         return GEO_GROW
+    nr = ring_lists(X, Y, R, nx, ny, px, py, kind, zh_type, check_zh, cells_buf, fracs_buf,
+                    ucell, ustart, e_pid, ring_e, spans, counts)
+    if nr != RING_FALLBACK:
+        if nr >= 0:
+            _ring_cells(0, nr, ring_e, cells_buf, fracs_buf, tau, mode, nx, parity, nya, nxa,
+                        kind, rd_t, wr_t, ucell, ustart, e_bp, bcell, interior, wr, kk, status,
+                        fl, buf)
+        return nr
+    counts[0] = 0
+    counts[1] = 0
     off, cells, fracs = _sector_triangle.cell_lists(X, Y, R, nx, ny, px, py, np.empty(0),
                                                     cells_buf, fracs_buf)
     counts[2] = off[off.shape[0] - 1]

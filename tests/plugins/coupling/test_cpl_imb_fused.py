@@ -177,3 +177,52 @@ def test_bookkeeping_kernels_against_numpy():
     common.drift_reference(*b, vx, vy, om, dt)
     for u, v in zip(a, b):
         assert np.array_equal(u, v)
+
+
+def test_ring_lists_match_the_full_lists_path():
+    """``ring_lists`` (the one-call geometry's fractions straight into the ring
+    list and the deep spans) against the path it replaces (``cell_lists`` of
+    sector_triangle, then ``_spans_prepare``), to the bit: the ring cells, their
+    fractions and particles, the spans, the counts, and the same refusals
+    (a disk across a periodic border or beyond a wall, a span on a non-ordinary
+    cell), for random disks on walled and periodic grids."""
+    from lbdem.plugins.solid_fraction.sector_triangle import kernels as ST
+    rng = np.random.default_rng(12)
+    nx, ny = 60, 50
+    kind = np.full((ny, nx), -1, np.int64)
+    kind[0, :] = kind[-1, :] = kind[:, 0] = kind[:, -1] = 0
+    zh = np.zeros(1, np.int8)
+    checked = {"spans": 0, "fallback": 0}
+    for trial in range(40):
+        n = int(rng.integers(1, 4))
+        R = rng.uniform(2.0, 9.0, n)
+        X = rng.uniform(-2.0, nx + 2.0, n)
+        Y = rng.uniform(-2.0, ny + 2.0, n)
+        px, py = bool(trial % 2), bool(trial % 3 == 0)
+        k = kind.copy()
+        if trial % 5 == 4:
+            k[int(Y[0]) % ny, int(X[0]) % nx] = 0     # a table cell inside the first disk
+        cap = 4 * int(((2 * R + 3) ** 2).sum()) + 16
+        bufs = lambda: (np.empty(cap, np.int64), np.empty(cap), np.empty(cap, np.int64),
+                        np.zeros(cap + 1, np.int64), np.empty(cap, np.int64),
+                        np.empty(cap, np.int64), np.empty((cap, K.SPAN_COLUMNS), np.int64),
+                        np.zeros(3, np.int64))
+        cb, fb, uc, us, ep, re, sp, cnt = bufs()
+        nr = K.ring_lists(X, Y, R, nx, ny, px, py, k, zh, False, cb, fb, uc, us, ep, re, sp, cnt)
+        off, cells, fracs = ST.cell_lists(X, Y, R, nx, ny, px, py, np.empty(0),
+                                          np.empty(0, np.int64), np.empty(0))
+        cb2, fb2, uc2, us2, ep2, re2, sp2, cnt2 = bufs()
+        m, nr2, ns2 = K._spans_prepare(cells, fracs, off, np.arange(n), nx, ny, px, py, X, Y, R,
+                                       k, zh, False, uc2, us2, ep2, sp2, re2, cnt2)
+        if nr2 < 0:
+            assert nr == K.RING_FALLBACK
+            checked["fallback"] += 1
+            continue
+        checked["spans"] += 1
+        assert nr == nr2
+        assert np.array_equal(cb[:nr], cells[re2[:nr2]])
+        assert np.array_equal(fb[:nr], fracs[re2[:nr2]])
+        assert np.array_equal(ep[:nr], ep2[:nr2])
+        assert np.array_equal(sp[:ns2], sp2[:ns2])
+        assert cnt[0] == ns2 and cnt[1] == cnt2[1] and cnt[2] == m
+    assert checked["spans"] >= 5 and checked["fallback"] >= 5
