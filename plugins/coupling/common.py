@@ -143,6 +143,13 @@ class CouplingBase(Component):
         self._history = (np.empty((1024, 3 * self.n)) if 0 < self.n <= HISTORY_MAX_PARTICLES
                          else None)
         self._nhist = 0
+        #: the history row a kernel writes this step (-1: no history) and the array
+        #: it writes into, for kernels called with prebuilt arguments
+        #: (:meth:`published_in_place`)
+        self._hk = np.array([0 if self._history is not None else -1], np.int64)
+        self._hist_arg = self._history if self._history is not None else _EMPTY_HIST
+        #: a model's prebuilt kernel arguments; None when they must be rebuilt
+        self._fast = None
         self._fsi = None
         if self.n and not self.has_dem:
             free = np.flatnonzero(self.p.flag == FREE)
@@ -188,7 +195,8 @@ class CouplingBase(Component):
         if h is None:
             return None
         if self._nhist == h.shape[0]:
-            h = self._history = np.concatenate([h, np.empty_like(h)])
+            h = self._history = self._hist_arg = np.concatenate([h, np.empty_like(h)])
+            self._fast = None
         return h[self._nhist]
 
     def published(self, force, torque) -> None:
@@ -198,6 +206,22 @@ class CouplingBase(Component):
         self.torque = torque
         if self._history is not None:
             self._nhist += 1
+            self._hk[0] = self._nhist
+        self.steps += 1
+
+    def published_in_place(self) -> None:
+        """:meth:`published` for a kernel that wrote ``self.force``, ``self.torque``
+        (kept from step to step: they are overwritten each step) and the history
+        row ``_hk[0]`` of ``_hist_arg``: counts the row, grows the history when
+        it is full (the prebuilt arguments ``_fast`` are then stale)."""
+        h = self._history
+        if h is not None:
+            k = self._nhist + 1
+            self._nhist = k
+            if k == h.shape[0]:
+                self._history = self._hist_arg = np.concatenate([h, np.empty_like(h)])
+                self._fast = None
+            self._hk[0] = k
         self.steps += 1
 
     def publish(self, sim, force, torque) -> None:
@@ -214,6 +238,7 @@ class CouplingBase(Component):
                 h = self._history = np.concatenate([h, np.empty_like(h)])
             row = h[k]
             self._nhist = k + 1
+            self._hk[0] = k + 1
         # SI values and the history row (force.ravel(), torque) in one call
         publish_si(force, torque, fsi, tsi, p.hfx, p.hfy, p.htorque, row)
         self.steps += 1
@@ -290,8 +315,9 @@ class CouplingBase(Component):
         return {"force": self.force, "torque": self.torque}
 
     def restore_state(self, sim, state) -> None:
-        self.force = np.array(state["force"], dtype=np.float64).reshape(self.n, 2)
-        self.torque = np.array(state["torque"], dtype=np.float64).reshape(self.n)
+        # in place: a model's prebuilt kernel arguments may hold these arrays
+        self.force[...] = np.array(state["force"], dtype=np.float64).reshape(self.n, 2)
+        self.torque[...] = np.array(state["torque"], dtype=np.float64).reshape(self.n)
 
 
 @njit(cache=True, nogil=True)
@@ -337,6 +363,18 @@ def publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row):
 
 
 _NO_ROW = np.empty(0)
+_EMPTY_HIST = np.empty((0, 0))
+
+
+@njit(cache=True, nogil=True)
+def publish_si_at(F, T, fsi, tsi, hfx, hfy, htorque, hist, hk):
+    """:func:`publish_si` with the history row ``hist[hk[0]]`` (none for
+    ``hk[0] < 0``): for kernels called with prebuilt arguments."""
+    k = hk[0]
+    if k >= 0:
+        publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist[k])
+    else:
+        publish_si(F, T, fsi, tsi, hfx, hfy, htorque, np.empty(0))
 
 
 def drift_reference(x, y, theta, vx, vy, omega, dt):

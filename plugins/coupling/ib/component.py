@@ -89,7 +89,6 @@ class Ib(CouplingBase):
         self.nu = 0
         self.unodes = np.empty(0, np.int64)
         self._slip = np.zeros(2)
-        self._pconst = None
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
         self._stencil = None
@@ -104,6 +103,7 @@ class Ib(CouplingBase):
             self._uprev_a = np.array([lp[2], lp[3], lp[4]], dtype=np.float64)
             self._lpa = np.empty((6, self.n))
             self._imass = np.zeros((3, self.n))
+            self._counts = np.zeros(2, np.int64)
             rho_f = float(sim.scene.components["fluid"][1].density)
             light = (self.p.flag == FREE) & (self.p.density < LIGHT_WARN * rho_f)
             if self.has_dem and cfg.internal_mass == "rigid_body" and light.any():
@@ -167,6 +167,7 @@ class Ib(CouplingBase):
         self._marker = np.empty((2, nm))
         self._work = tuple(self._node) + tuple(self._marker)
         self._nm = self._nu = 0          # the fused path's markers and nodes (fixed particles)
+        self._fast = None
         if self.override:
             self._wr = np.empty((nm * S, 9), np.int64)
             self._corr = np.empty((nm * S, 9))
@@ -193,47 +194,55 @@ class Ib(CouplingBase):
     def _geometry_override(self, p) -> None:
         """``spreading: override``: the geometry phase in one kernel call (markers,
         stencils, node status, internal mass); the direct forcing runs after the
-        fluid step, from the fluid's result (:meth:`run_post_fluid`)."""
+        fluid step, from the fluid's result (:meth:`run_post_fluid`). The
+        arguments of both kernel calls are built once per parity (``_fast``) and
+        stay valid until a buffer is replaced."""
+        f = self._fast
+        if f is None:
+            f = self._fast = self._fast_args()
+        args = f[p]
+        if not args[21]:                  # remark: a fixed marker set is kept
+            args = args[:21] + (not self._nm,) + args[22:27] + (self._nm,) + args[28:30] + (
+                self._nu,) + args[31:]
+        nm, nu, res = K.geometry_override(*args)
+        if res == 1:                      # more markers than the arrays hold: grow, redo
+            self._buffers(-nm)
+            return self._geometry_override(p)
+        self._nm = nm
+        self._nu = self.nu = nu
+        if res <= K.ERR_ZOU_HE:
+            self._zou_he(self._un[0], res)
+        self._post = f[2 + p]
+
+    def _fast_args(self):
+        """The arguments of geometry_override and post_override for parity 0 and 1
+        (the post call's force arrays are ``self.force``, ``self.torque``, kept
+        from step to step; markers and nodes counts travel in ``_counts``)."""
         st = self.st
         pa, u, cfg = self.p, self.units, self.config
-        # a fixed marker set is kept (a spinning disk's markers turn with theta)
-        remark = not (self.static and self._nm and not np.any(pa.omega != 0))
-        un = self._un[0]
+        self.unodes = un = self._un[0]
         fl = self.fluid.f.reshape(-1)
-        while True:
-            nm, nu, res = K.geometry_override(
-                p, st.nx, st.ny, st.kind, st.rd, st.wr, st.corr, st.zh_type, self.periodic[0],
+        # a fixed marker set is kept (a spinning disk's markers turn with theta):
+        # remark False is replaced per step by "no markers yet"
+        remark = not (self.static and not np.any(pa.omega != 0))
+        fsi, tsi = self.si_factors()
+        par = self.fluid.par
+        forcing = FORCING_CODE[self.fluid.kernels.forcing]
+        geo = [(q, st.nx, st.ny, st.kind, st.rd, st.wr, st.corr, st.zh_type, self.periodic[0],
                 self.periodic[1], pa.x, pa.y, pa.theta, pa.vx, pa.vy, pa.omega, pa.radius,
                 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, remark, cfg.retraction,
-                cfg.marker_spacing, self.width, self._mka, self._mp, self._nm, self.mark, un,
-                self._nu, self._st[0], self._st[1], self._wr, self._corr, self._status, fl,
-                self._buf, self._node, self._rigid, self._uprev_a, self._imass)
-            if res != 1:
-                break
-            self._buffers(-nm)           # more markers than the arrays hold: grow, redo
-            un = self._un[0]
-        self._nm, self._nu = nm, nu
-        self.unodes, self.nu = un, nu
-        if res <= K.ERR_ZOU_HE:
-            self._zou_he(un, res)
-        self._fnode = (self._node[3], self._node[4])
-        # fresh force arrays each step (the published ones are kept by the base), and
-        # the post call's arguments, prepared here: after the fluid sweep every Python
-        # object is out of the cache (a few microseconds of attribute lookups)
-        F = self._F = np.empty((self.n, 2))
-        T = self._T = np.empty(self.n)
-        row = self.history_row()
-        a = self._pconst
-        if a is None or a[0] is not self.fluid.par:
-            fsi, tsi = self.si_factors()
-            a = self._pconst = (self.fluid.par, FORCING_CODE[self.fluid.kernels.forcing],
-                                self.par_guo, st.relax, fsi, tsi)
-        self._post = (fl, self._buf, self._wr, self._corr, self._status, nu, un, p, st.nx,
-                      st.ny, st.nya, st.nxa, self._node, a[0], a[1], a[2], a[3],
-                      self._st[0], self._st[1], nm, self.width, self._mka, self._mp,
-                      self._marker, cfg.iterations, self._lpa, self.periodic[0],
-                      self.periodic[1], self._rigid, self._imass, F, T, self._slip, a[4],
-                      a[5], pa.hfx, pa.hfy, pa.htorque, _NO_ROW if row is None else row)
+                cfg.marker_spacing, self.width, self._mka, self._mp, 0, self.mark, un, 0,
+                self._st[0], self._st[1], self._wr, self._corr, self._status, fl, self._buf,
+                self._node, self._rigid, self._uprev_a, self._imass, self._counts)
+               for q in (0, 1)]
+        post = [(fl, self._buf, self._wr, self._corr, self._status, self._counts, un, q,
+                 st.nx, st.ny, st.nya, st.nxa, self._node, par, forcing, self.par_guo,
+                 st.relax, self._st[0], self._st[1], self.width, self._mka, self._mp,
+                 self._marker, cfg.iterations, self._lpa, self.periodic[0], self.periodic[1],
+                 self._rigid, self._imass, self.force, self.torque, self._slip, fsi, tsi,
+                 pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
+                for q in (0, 1)]
+        return (geo[0], geo[1], post[0], post[1])
 
     def _zou_he(self, unodes, res):
         c = int(unodes[K.ERR_ZOU_HE - res])
@@ -299,7 +308,7 @@ class Ib(CouplingBase):
             return
         if self.override:
             K.post_override(*self._post)
-            self.published(self._F, self._T)
+            self.published_in_place()
         else:
             self.publish(sim, self._F.copy(), self._T.copy())
         self.move_prescribed(sim)

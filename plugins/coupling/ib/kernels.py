@@ -62,7 +62,7 @@ import math
 import numpy as np
 from numba import njit
 
-from lbdem.plugins.coupling.common import lattice_into, publish_si
+from lbdem.plugins.coupling.common import lattice_into, publish_si_at
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide, _eq_pair, _src_guo, _src_simple
 from lbdem.plugins.fluid.lbm_d2q9.slots import (STATUS_OK, STATUS_SOLID, STATUS_ZOU_HE,
                                                 bulk_slot, slot_of)
@@ -535,7 +535,7 @@ def markers_into(X, Y, TH, R, U, V, W, spacing, mx, my, ud, vd, dv, mp):
 def geometry_override(parity, nx, ny, kind, rd_t, wr_t, corr_t, zh_type, px, py, x, y, theta,
                       vx, vy, omega, radius, inv_dx, k, dt, lp, remark, retraction, spacing,
                       width, mk, mp, nm, mark, unodes, nu, st_node, st_w, wr, corr, status, fl,
-                      buf, node, rigid, uprev, imass):
+                      buf, node, rigid, uprev, imass, counts):
     """The geometry phase of ``spreading: override``: the lattice state
     ``lp[0:6] = (x, y) / dx, (vx, vy) dt / dx, omega dt, radius / dx``
     (``CouplingBase.lattice_particles``); with ``remark`` the markers on the circles
@@ -544,7 +544,8 @@ def geometry_override(parity, nx, ny, kind, rd_t, wr_t, corr_t, zh_type, px, py,
     else the ``nm`` markers and ``nu`` support nodes already there (fixed
     particles); :func:`support_status` (only nodes next to a wall are read before
     the fluid step); with ``rigid``, the internal-mass terms against the previous
-    velocities ``uprev`` (updated) into ``imass`` (rows fx, fy, torque).
+    velocities ``uprev`` (updated) into ``imass`` (rows fx, fy, torque);
+    ``counts`` = (markers, support nodes) for :func:`post_override`.
 
     Returns (markers, support nodes, code): code 0, ``ERR_ZOU_HE - u`` for a
     Zou-He support node, or 1 when the marker arrays are too short (markers is
@@ -579,20 +580,26 @@ def geometry_override(parity, nx, ny, kind, rd_t, wr_t, corr_t, zh_type, px, py,
         uprev[0, i] = U[i]
         uprev[1, i] = V[i]
         uprev[2, i] = W[i]
+    counts[0] = nm
+    counts[1] = nu
     return nm, nu, 0
 
 
 @njit(cache=True)
-def post_override(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node, par_f,
-                  forcing_f, par_g, relax, st_node, st_w, nm, width, mk, mp, marker, iters, lp,
-                  px, py, rigid, imass, F, T, slip, fsi, tsi, hfx, hfy, htorque, hist_row):
+def post_override(fl, buf, wr, corr, status, counts, unodes, parity, nx, ny, nya, nxa, node,
+                  par_f, forcing_f, par_g, relax, st_node, st_w, width, mk, mp, marker, iters,
+                  lp, px, py, rigid, imass, F, T, slip, fsi, tsi, hfx, hfy, htorque, hist, hk):
     """The post phase of ``spreading: override``: the support nodes' moments from
     the fluid's result (:func:`fluid_result_moments`; nodes next to a wall were
     read before the step), :func:`direct_forcing` (node forces in the rows fx, fy
     of ``node``, marker forces in the rows of ``marker``; ``slip`` = no-slip error
     after it, slip before it), the reactions on F, T (zeroed first) plus, with
     ``rigid``, the internal-mass terms ``imass``; :func:`correct_support`; the
-    forces in SI with the history row (``common.publish_si``)."""
+    forces in SI with the history row ``hist[hk[0]]`` (``common.publish_si_at``).
+    ``counts`` = (markers, support nodes) of :func:`geometry_override`: the
+    arguments of this call are the same from step to step."""
+    nm = counts[0]
+    nu = counts[1]
     gx = par_f[4]
     gy = par_f[5]
     fluid_result_moments(fl, status, nu, unodes, parity, nx, ny, nya, nxa, gx, gy, node[0],
@@ -617,4 +624,4 @@ def post_override(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nx
             T[i] += imass[2, i]
     correct_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, nxa, node[0],
                     node[1], node[2], node[3], node[4], par_f, forcing_f, par_g, relax)
-    publish_si(F, T, fsi, tsi, hfx, hfy, htorque, hist_row)
+    publish_si_at(F, T, fsi, tsi, hfx, hfy, htorque, hist, hk)
