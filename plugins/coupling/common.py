@@ -137,7 +137,9 @@ class CouplingBase(Component):
         comps = dict(sim.components)
         self.has_dem = "dem" in comps
         self._parity = None
-        self.force = np.zeros((self.n, 2))      # lattice units, last step
+        #: the last step's hydrodynamic force and torque (lattice units), overwritten
+        #: in place every step (copy them to keep a step's values)
+        self.force = np.zeros((self.n, 2))
         self.torque = np.zeros(self.n)
         #: force history (steps, 3 n), grown by doubling
         self._history = (np.empty((1024, 3 * self.n)) if 0 < self.n <= HISTORY_MAX_PARTICLES
@@ -202,8 +204,8 @@ class CouplingBase(Component):
     def published(self, force, torque) -> None:
         """What :meth:`publish` records, for a model that wrote the SI values and
         the history row (:meth:`history_row`) itself."""
-        self.force = force
-        self.torque = torque
+        self.force[...] = force
+        self.torque[...] = torque
         if self._history is not None:
             self._nhist += 1
             self._hk[0] = self._nhist
@@ -226,8 +228,8 @@ class CouplingBase(Component):
 
     def publish(self, sim, force, torque) -> None:
         """Lattice force (n, 2) and torque (n,) -> sim.particles.hfx/hfy/htorque (SI)."""
-        self.force = force
-        self.torque = torque
+        self.force[...] = force
+        self.torque[...] = torque
         p = self.p
         fsi, tsi = self.si_factors()
         h = self._history

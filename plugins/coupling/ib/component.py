@@ -310,7 +310,7 @@ class Ib(CouplingBase):
             K.post_override(*self._post)
             self.published_in_place()
         else:
-            self.publish(sim, self._F.copy(), self._T.copy())
+            self.publish(sim, self._F, self._T)
         self.move_prescribed(sim)
 
     # -- reporting -------------------------------------------------------------------

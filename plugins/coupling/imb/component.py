@@ -87,7 +87,7 @@ class Imb(CouplingBase):
         self.nspans = 0
         self.ndeep = 0
         self._m = 0
-        self._counts = np.zeros(3, np.int64)
+        self._counts = np.zeros(4, np.int64)
         #: parallel kernels only with more than one numba thread (the count is
         #: set before the components' set-up; numba.get_num_threads() costs
         #: about 10 us right after the fluid sweep)
@@ -126,6 +126,7 @@ class Imb(CouplingBase):
         self._pargs = None
         self._gargs = None
         self._sargs = None
+        self._fast = None
 
     # -- geometry ---------------------------------------------------------------
     def _lists(self, X, Y, R):
@@ -221,15 +222,45 @@ class Imb(CouplingBase):
             self._zou_he(-1 - nu)
         self.nu = nu
         if self.nspans:
-            # the deep interior's result is f^eq(rho, u_s) whatever the fluid
-            # computes there: the fluid step leaves those cells out, and the
-            # post-pass reads their populations in place (kernels._cells)
-            got = self._skip(self.spans, self.nspans)
-            if got != self.ndeep:
-                raise RuntimeError(f"imb: the fluid skips {got} of the {self.ndeep} deep "
-                                   "interior cells (they must all be bulk cells)")
+            self._skip_deep()
         if self._slot_cache:
             self._slot_cache = {}
+
+    def _skip_deep(self) -> None:
+        """The deep interior's result is f^eq(rho, u_s) whatever the fluid computes
+        there: the fluid step leaves those cells out, and the post-pass reads
+        their populations in place (kernels._cells)."""
+        got = self._skip(self.spans, self.nspans)
+        if got != self.ndeep:
+            raise RuntimeError(f"imb: the fluid skips {got} of the {self.ndeep} deep "
+                               "interior cells (they must all be bulk cells)")
+
+    def _fast_args(self):
+        """The arguments of geometry_step and post_one_call for parity 0 and 1, and
+        the fluid's parameters they were built with (``self._fast``: rebuilt when
+        a buffer is replaced, the history grows or the fluid's parameters change).
+        The post call writes ``self.force``, ``self.torque`` (kept between steps)."""
+        st, u, pa, fl = self.st, self.units, self.p, self.fluid
+        flat = fl.f.reshape(-1)
+        X, Y, U, V, OM, R = self._lpbuf
+        fsi, tsi = self.si_factors()
+        geo = [(pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt,
+                self._lpbuf, self.moving_ids, self.tau, self.wmode, self.nx, self.ny,
+                self.periodic[0], self.periodic[1], q, st.nya, st.nxa, st.kind, st.rd, st.wr,
+                st.zh_type, self.has_open_faces, self.ucell, self.ustart, self.e_pid,
+                self.e_bp, self.bcell, self.interior, self.wr, self.kk, self.status, flat,
+                self.buf, self.spans, self.ring_e, self._counts, self._cb, self._fb)
+               for q in (0, 1)]
+        post = [(K.post_one_call,
+                 (flat, self.buf, self.wr, self.kk, st.corr, self.status, self._counts,
+                  self.ucell, self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior,
+                  self.nx, self.ny, self.periodic[0], self.periodic[1], X, Y, U, V, OM,
+                  self.inside, self.op, self.fmode, fl.par, st.relax, st.forcing, self.force,
+                  self.torque, self.fe, self.te, q, st.nya, st.nxa, self.spans, self.fd, fsi,
+                  tsi, pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk),
+                 None)
+                for q in (0, 1)]
+        return (geo[0], geo[1], post[0], post[1], fl.par)
 
     def _geometry_step(self, pa, parity) -> None:
         """``self._one_call``: lattice state, lists, spans, slots and gather in
@@ -255,6 +286,7 @@ class Imb(CouplingBase):
                 self._cb = np.empty(need + need // 4 + 16, np.int64)
             if self._fb.shape[0] < need:
                 self._fb = np.empty(need + need // 4 + 16, np.float64)
+            self._fast = None
             return self._geometry_step(pa, parity)
         if nu == K.GEO_NOT_DISJOINT:
             lp = self._lpbuf
@@ -346,6 +378,23 @@ class Imb(CouplingBase):
         self._parity = p = self.fluid.parity
         if not self.n:
             return
+        if self._one_call:
+            f = self._fast
+            if f is None or f[4] is not self.fluid.par:
+                f = self._fast = self._fast_args()
+            nu = K.geometry_step(*f[p])
+            if nu >= 0:
+                cnt = self._counts
+                self.nu = nu
+                self.nspans = ns = int(cnt[0])
+                self.ndeep = int(cnt[1])
+                self._m = int(cnt[2])
+                if ns:
+                    self._skip_deep()
+                self._postcall = f[2 + p]
+                return
+            # buffers to grow, boxes not disjoint, a Zou-He node: the general path
+            # below (it makes the call again)
         if self._fusable:
             # lattice state and the disjoint test in one call (the arithmetic of
             # lattice_particles)
@@ -373,7 +422,8 @@ class Imb(CouplingBase):
                     else K.post_serial)
             h, k = self._history_slot()
             self._postcall = (post, (*head, self.nu, *mid, F, T, self.fe, self.te, p,
-                                     self.nspans, *tail, pa.hfx, pa.hfy, pa.htorque, h, k))
+                                     self.nspans, *tail, pa.hfx, pa.hfy, pa.htorque, h, k),
+                              self._FT)
             return
         self._lp = lp = self.lattice_particles()
         X, Y, U, V, OM, R = lp
@@ -414,7 +464,8 @@ class Imb(CouplingBase):
         if h is None:
             return _EMPTY_2D, -1
         if self._nhist == h.shape[0]:
-            h = self._history = np.concatenate([h, np.empty_like(h)])
+            h = self._history = self._hist_arg = np.concatenate([h, np.empty_like(h)])
+            self._fast = None
         return h, self._nhist
 
     def run_post_fluid(self, sim) -> None:
@@ -423,9 +474,12 @@ class Imb(CouplingBase):
             return
         if self._fusable:
             # the mixed collision, the forces and their SI values in one call
-            post, args = self._postcall
+            post, args, FT = self._postcall
             post(*args)
-            self.published(*self._FT)
+            if FT is None:
+                self.published_in_place()
+            else:
+                self.published(*FT)
             self.move_prescribed(sim)
             return
         X, Y, U, V, OM, R = self._lp

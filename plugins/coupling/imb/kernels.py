@@ -637,6 +637,26 @@ def post_serial(fl, buf, wr, kk, corr_t, status, nu, ucell, ustart, e_pid, e_bp,
     _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, krow)
 
 
+@njit(cache=True, nogil=True)
+def post_one_call(fl, buf, wr, kk, corr_t, status, counts, ucell, ustart, e_pid, e_bp, bcell,
+                  interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax,
+                  forcing, F, T, fe, te, parity, nya, nxa, spans, fd, fsi, tsi, hfx, hfy,
+                  htorque, hist, hk):
+    """:func:`post_serial` after :func:`geometry_step`, with arguments that stay
+    the same from step to step: the ring cells and spans from ``counts`` (its
+    rows 3 and 0), the history row ``hk[0]``; ``F``, ``T`` zeroed here (the
+    component's force arrays, kept between steps)."""
+    for i in range(T.shape[0]):
+        F[i, 0] = 0.0
+        F[i, 1] = 0.0
+        T[i] = 0.0
+    nu = counts[3]
+    _cells(0, nu, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, bcell,
+           interior, nx, ny, px, py, X, Y, U, V, OM, inside, op, fmode, par, relax, forcing,
+           fe, te, F, T, True, parity, nya, nxa, nu, spans, counts[0], fd)
+    _publish(F, T, fsi, tsi, hfx, hfy, htorque, hist, hk[0])
+
+
 #: below this many coupled cells the post-pass runs on one thread
 PARALLEL_MIN_CELLS = 1024
 
@@ -1314,7 +1334,8 @@ def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode
     ``cells_buf``, ``fracs_buf``, exactly what the component's strategy call
     computes) and :func:`geometry_spans` (``ids`` every particle). Returns its
     result, or GEO_NOT_DISJOINT, or GEO_GROW (``counts[2]``: the entries the
-    buffers must hold). ``counts[2]``: the number of list entries."""
+    buffers must hold). ``counts`` = (spans, deep cells, list entries, ring
+    cells: the result, for :func:`post_one_call`)."""
     counts[0] = 0
     counts[1] = 0
     counts[2] = 0
@@ -1339,15 +1360,18 @@ def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode
             _ring_cells(0, nr, ring_e, cells_buf, fracs_buf, tau, mode, nx, parity, nya, nxa,
                         kind, rd_t, wr_t, ucell, ustart, e_bp, bcell, interior, wr, kk, status,
                         fl, buf)
+            counts[3] = nr
         return nr
     counts[0] = 0
     counts[1] = 0
     off, cells, fracs = _sector_triangle.cell_lists(X, Y, R, nx, ny, px, py, np.empty(0),
                                                     cells_buf, fracs_buf)
     counts[2] = off[off.shape[0] - 1]
-    return geometry_spans(cells, fracs, off, ids, tau, mode, nx, ny, px, py, X, Y, R, parity,
-                          nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid,
-                          e_bp, bcell, interior, wr, kk, status, fl, buf, spans, ring_e, counts)
+    nu = geometry_spans(cells, fracs, off, ids, tau, mode, nx, ny, px, py, X, Y, R, parity, nya,
+                        nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid, e_bp,
+                        bcell, interior, wr, kk, status, fl, buf, spans, ring_e, counts)
+    counts[3] = nu
+    return nu
 
 
 # ---------------------------------------------------------------------------
