@@ -151,3 +151,47 @@ def test_fixed_halfway_equals_fluid_solid_nodes(collision):
         sim2.step()
         np.testing.assert_allclose(natural(sim1)[:, ~solid], natural(sim2)[:, ~solid],
                                    rtol=0, atol=1e-14)
+
+
+def test_deep_runs_are_the_nodes_without_a_link():
+    """``deep_runs`` (the row runs the fluid step leaves out) hold exactly the
+    nodes ``mark_solid`` flags ``rim = 0`` (their eight neighbours inside the
+    particle), except rows whose run would cross a periodic border, for random
+    disks on periodic and walled grids."""
+    rng = np.random.default_rng(5)
+    nx, ny = 40, 34
+    for trial in range(30):
+        n = int(rng.integers(1, 4))
+        R = rng.uniform(1.5, 8.0, n)
+        X = rng.uniform(0.0, nx, n)
+        Y = rng.uniform(0.0, ny, n)
+        px, py = bool(trial % 2), bool(trial % 3)
+        own = np.zeros(nx * ny, np.int32)
+        cells = np.empty(nx * ny, np.int64)
+        rim = np.empty(nx * ny, np.int8)
+        m = K.mark_solid(X, Y, R, nx, ny, px, py, own, cells, rim)
+        runs = np.empty((200, 3), np.int64)
+        k = K.deep_runs(X, Y, R, nx, ny, px, py, runs)
+        got = set()
+        for y, a, b in runs[:k]:
+            got.update(int(y) * nx + x for x in range(a, b + 1))
+        # deep nodes of each particle by the test of mark_solid (first owner aside)
+        want = set()
+        crossing = set()
+        for p in range(n):
+            rm2 = (R[p] - 1e-9) ** 2
+            for j in range(int(np.floor(Y[p] - R[p] - 0.5)), int(np.ceil(Y[p] + R[p] - 0.5)) + 1):
+                jj = j % ny if py else j
+                if not 0 <= jj < ny:
+                    continue
+                row = [i for i in range(int(np.floor(X[p] - R[p] - 0.5)),
+                                        int(np.ceil(X[p] + R[p] - 0.5)) + 1)
+                       if (abs(i + 0.5 - X[p]) + 1) ** 2 + (abs(j + 0.5 - Y[p]) + 1) ** 2 < rm2]
+                if row and (row[0] < 0 or row[-1] >= nx):
+                    crossing.add(jj)
+                    continue
+                want.update(jj * nx + i for i in row)
+        assert got == want
+        # every deep node is a solid node with rim 0 (or one owned by another disk)
+        flagged = {int(c) for c, r in zip(cells[:m], rim[:m]) if r == 0}
+        assert flagged - {c for c in flagged if c // nx in crossing} <= got
