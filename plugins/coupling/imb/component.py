@@ -213,15 +213,17 @@ class Imb(CouplingBase):
             self.nspans = self.ndeep = 0
         self._geometry_done(nu)
 
-    def _geometry_done(self, nu) -> None:
+    def _geometry_done(self, nu, skipped=False) -> None:
         """After a geometry kernel: ``nu`` covered cells, or ``-1 - e`` when entry e
-        reached a Zou-He node (refused with the reason); the slot cache is stale."""
+        reached a Zou-He node (refused with the reason); the slot cache is stale.
+        Unless the kernel did (``skipped``), the fluid is asked to leave the deep
+        spans out of its step."""
         if nu < 0:
             self.nu = 0
             self.nspans = self.ndeep = 0
             self._zou_he(-1 - nu)
         self.nu = nu
-        if self.nspans:
+        if self.nspans and not skipped:
             self._skip_deep()
         if self._slot_cache:
             self._slot_cache = {}
@@ -230,10 +232,8 @@ class Imb(CouplingBase):
         """The deep interior's result is f^eq(rho, u_s) whatever the fluid computes
         there: the fluid step leaves those cells out, and the post-pass reads
         their populations in place (kernels._cells)."""
-        got = self._skip(self.spans, self.nspans)
-        if got != self.ndeep:
-            raise RuntimeError(f"imb: the fluid skips {got} of the {self.ndeep} deep "
-                               "interior cells (they must all be bulk cells)")
+        if self._skip(self.spans, self.nspans) != self.ndeep:
+            self._skip_mismatch()
 
     def _fast_args(self):
         """The arguments of geometry_step and post_one_call for parity 0 and 1, and
@@ -249,7 +249,8 @@ class Imb(CouplingBase):
                 self.periodic[0], self.periodic[1], q, st.nya, st.nxa, st.kind, st.rd, st.wr,
                 st.zh_type, self.has_open_faces, self.ucell, self.ustart, self.e_pid,
                 self.e_bp, self.bcell, self.interior, self.wr, self.kk, self.status, flat,
-                self.buf, self.spans, self.ring_e, self._counts, self._cb, self._fb)
+                self.buf, self.spans, self.ring_e, self._counts, self._cb, self._fb,
+                *self._skip_args())
                for q in (0, 1)]
         post = [(K.post_one_call,
                  (flat, self.buf, self.wr, self.kk, st.corr, self.status, self._counts,
@@ -277,7 +278,7 @@ class Imb(CouplingBase):
                  self.wr, self.kk, self.status, self.fluid.f.reshape(-1), self.buf, self.spans,
                  self.ring_e, self._counts))
         nu = K.geometry_step(pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, *a[0], parity,
-                             *a[1], self._cb, self._fb)
+                             *a[1], self._cb, self._fb, *self._skip_args())
         cnt = self._counts
         if nu == K.GEO_GROW:
             need = int(cnt[2])
@@ -291,10 +292,22 @@ class Imb(CouplingBase):
         if nu == K.GEO_NOT_DISJOINT:
             lp = self._lpbuf
             return self.update_geometry(lp[0], lp[1], lp[5], parity=parity)
+        if nu == K.GEO_SKIP:
+            self._skip_mismatch()
         self._m = int(cnt[2])
         self.nspans = int(cnt[0])
         self.ndeep = int(cnt[1])
-        self._geometry_done(nu)
+        # geometry_step has asked the fluid to leave the deep cells out
+        self._geometry_done(nu, skipped=True)
+
+    def _skip_args(self):
+        """The fluid's ``skip_buffers`` for the most deep rows the particles can
+        have (every row of their boxes)."""
+        return self.fluid.skip_buffers(int(np.sum(2.0 * self.p.radius / self.units.dx + 4.0)))
+
+    def _skip_mismatch(self):
+        raise RuntimeError(f"imb: the fluid cannot skip all of the {int(self._counts[1])} deep "
+                           "interior cells (they must all be bulk cells)")
 
     def update_geometry(self, X, Y, R, parity=None) -> None:
         """Group the covered cells; with ``parity`` (moving particles) also their
@@ -389,8 +402,6 @@ class Imb(CouplingBase):
                 self.nspans = ns = int(cnt[0])
                 self.ndeep = int(cnt[1])
                 self._m = int(cnt[2])
-                if ns:
-                    self._skip_deep()
                 self._postcall = f[2 + p]
                 return
             # buffers to grow, boxes not disjoint, a Zou-He node: the general path

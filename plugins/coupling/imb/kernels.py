@@ -63,7 +63,7 @@ from numba import njit, prange
 
 from lbdem.plugins.coupling.common import lattice_into
 from lbdem.plugins.coupling.common import publish_si  # noqa: F401 (used by _publish)
-from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
+from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide, split_spans
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
 from lbdem.plugins.solid_fraction import common as _sf_common
 from lbdem.plugins.solid_fraction.sector_triangle import kernels as _sector_triangle
@@ -1321,21 +1321,27 @@ RING_FALLBACK = -(1 << 60)
 GEO_NOT_DISJOINT = -(1 << 62)
 #: :func:`geometry_step`: buffers too small (``counts[2]`` entries needed), nothing done
 GEO_GROW = -(1 << 61)
+#: :func:`geometry_step`: the fluid would not leave out every deep cell (not all bulk cells)
+GEO_SKIP = -(1 << 59)
 
 
 @njit(cache=True, nogil=True)
 def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode, nx, ny, px, py,
                   parity, nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid,
                   e_bp, bcell, interior, wr, kk, status, fl, buf, spans, ring_e, counts,
-                  cells_buf, fracs_buf):
+                  cells_buf, fracs_buf, fspans, row_start, fcur, fmeta, frow_head, fnxt,
+                  fcount):
     """The whole geometry phase of moving particles with the ``sector_triangle``
     solid fraction in one call: :func:`lattice_state` into ``lp``; when the
-    boxes are disjoint, the strategy's cell lists (``cell_lists`` into
-    ``cells_buf``, ``fracs_buf``, exactly what the component's strategy call
-    computes) and :func:`geometry_spans` (``ids`` every particle). Returns its
-    result, or GEO_NOT_DISJOINT, or GEO_GROW (``counts[2]``: the entries the
-    buffers must hold). ``counts`` = (spans, deep cells, list entries, ring
-    cells: the result, for :func:`post_one_call`)."""
+    boxes are disjoint, :func:`ring_lists` and the ring cells (or, where the
+    spans do not apply, the strategy's full cell lists, ``cell_lists`` into
+    ``cells_buf``, ``fracs_buf``, and :func:`geometry_spans`; ``ids`` every
+    particle); the deep spans left out of the fluid's next step
+    (``split_spans`` with the fluid's ``skip_buffers``, ``fcount[0]`` set).
+    Returns the ring cells, or GEO_NOT_DISJOINT, or GEO_GROW (``counts[2]``:
+    the entries the buffers must hold), or GEO_SKIP (the fluid would not skip
+    every deep cell), or ``-1 - u`` for a Zou-He node. ``counts`` = (spans, deep
+    cells, list entries, ring cells: the result, for :func:`post_one_call`)."""
     counts[0] = 0
     counts[1] = 0
     counts[2] = 0
@@ -1353,24 +1359,33 @@ def geometry_step(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, ids, tau, mode
             or need + 1 > ustart.shape[0]):
         counts[2] = need
         return GEO_GROW
-    nr = ring_lists(X, Y, R, nx, ny, px, py, kind, zh_type, check_zh, cells_buf, fracs_buf,
+    nu = ring_lists(X, Y, R, nx, ny, px, py, kind, zh_type, check_zh, cells_buf, fracs_buf,
                     ucell, ustart, e_pid, ring_e, spans, counts)
-    if nr != RING_FALLBACK:
-        if nr >= 0:
-            _ring_cells(0, nr, ring_e, cells_buf, fracs_buf, tau, mode, nx, parity, nya, nxa,
-                        kind, rd_t, wr_t, ucell, ustart, e_bp, bcell, interior, wr, kk, status,
-                        fl, buf)
-            counts[3] = nr
-        return nr
-    counts[0] = 0
-    counts[1] = 0
-    off, cells, fracs = _sector_triangle.cell_lists(X, Y, R, nx, ny, px, py, np.empty(0),
-                                                    cells_buf, fracs_buf)
-    counts[2] = off[off.shape[0] - 1]
-    nu = geometry_spans(cells, fracs, off, ids, tau, mode, nx, ny, px, py, X, Y, R, parity, nya,
-                        nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid, e_bp,
-                        bcell, interior, wr, kk, status, fl, buf, spans, ring_e, counts)
+    if nu == RING_FALLBACK:
+        counts[0] = 0
+        counts[1] = 0
+        off, cells, fracs = _sector_triangle.cell_lists(X, Y, R, nx, ny, px, py, np.empty(0),
+                                                        cells_buf, fracs_buf)
+        counts[2] = off[off.shape[0] - 1]
+        nu = geometry_spans(cells, fracs, off, ids, tau, mode, nx, ny, px, py, X, Y, R, parity,
+                            nya, nxa, kind, rd_t, wr_t, zh_type, check_zh, ucell, ustart, e_pid,
+                            e_bp, bcell, interior, wr, kk, status, fl, buf, spans, ring_e,
+                            counts)
+    elif nu >= 0:
+        _ring_cells(0, nu, ring_e, cells_buf, fracs_buf, tau, mode, nx, parity, nya, nxa, kind,
+                    rd_t, wr_t, ucell, ustart, e_bp, bcell, interior, wr, kk, status, fl, buf)
+    if nu < 0:
+        return nu
     counts[3] = nu
+    if counts[0] > 0:
+        # the deep interior's result does not depend on what the fluid computes
+        # there: the fluid's next step leaves those cells out (_cells reads them
+        # in place)
+        k, removed = split_spans(fspans, row_start, spans, counts[0], fcur, fmeta, frow_head,
+                                 fnxt)
+        if removed != counts[1]:
+            return GEO_SKIP
+        fcount[0] = k
     return nu
 
 

@@ -56,7 +56,9 @@ class Mbb(CouplingBase):
             self._nruns = np.zeros(1, np.int64)
             self._nruns[0] = K.deep_runs(lp[0], lp[1], lp[5], self.nx, self.ny,
                                          self.periodic[0], self.periodic[1], self._runs)
-            self._skip = self.fluid.skip_next_step
+            # the fluid's split buffers: the nodes without a link are left out of
+            # its steps (geometry_step)
+            self._skip_args = self.fluid.skip_buffers(self._runs.shape[0])
         self.nn = 0
 
     def _mark(self, b, lp):
@@ -99,13 +101,8 @@ class Mbb(CouplingBase):
             pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, not self.static,
             self.own[a], self.solid[a], self.nsolid[a], self.own[b], self.solid[b],
             self.rim[b], self.nsolid[b], self.nodes, self.ntype, self.refill, self.buf,
-            self.wr, self.corr, F, T, self._runs, self._nruns)
+            self.wr, self.corr, F, T, self._runs, self._nruns, *self._skip_args)
         self.nsolid[b] = nsb
-        nr = self._nruns[0]
-        if nr:
-            # nothing the nodes without a link hold reaches a fluid node (they are
-            # not read or written here either): the fluid step leaves them out
-            self._skip(self._runs, nr)
         if res <= K.ERR_ZOU_HE:
             c = int(self.nodes[K.ERR_ZOU_HE - res])
             raise CouplingError(

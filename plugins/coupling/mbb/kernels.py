@@ -74,7 +74,7 @@ import math
 import numpy as np
 from numba import njit
 
-from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
+from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide, split_spans
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
 from lbdem.state.lattice import CX, CY, OPPOSITE, W
 
@@ -524,14 +524,16 @@ def close_links(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, 
 def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px, py,
                   x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, remark, own_a, solid_a,
                   n_a, own_b, solid_b, rim_b, n_b, nodes, ntype, refill, buf, wr, corr, F, T,
-                  runs, nruns):
+                  runs, nruns, fspans, row_start, fcur, fmeta, frow_head, fnxt, fcount):
     """The geometry phase in one call: the lattice state ``lp[0:6] = (x, y) / dx,
     (vx, vy) dt / dx, omega dt, radius / dx`` (``CouplingBase.lattice_particles``),
     with ``remark`` the solid nodes of geometry b marked anew (:func:`clear_own`
     of its previous ``n_b`` nodes, :func:`mark_solid`), :func:`collect_nodes`
     against geometry a, ``F, T`` zeroed, :func:`gather_nodes`; with ``remark``
     also :func:`deep_runs` into ``runs`` (their count in ``nruns[0]``; kept as
-    they are without it).
+    they are without it), which the fluid's next step leaves out (``split_spans``
+    with the fluid's ``skip_buffers``: nothing the nodes without a link hold
+    reaches a fluid node, and they are not read or written here either).
 
     Returns (solid nodes of b, nodes listed, current solid nodes listed, the
     gather's code)."""
@@ -543,6 +545,9 @@ def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_typ
         clear_own(solid_b, n_b, own_b)
         n_b = mark_solid(X, Y, R, nx, ny, px, py, own_b, solid_b, rim_b)
         nruns[0] = deep_runs(X, Y, R, nx, ny, px, py, runs)
+    if nruns[0] > 0:
+        k, _ = split_spans(fspans, row_start, runs, nruns[0], fcur, fmeta, frow_head, fnxt)
+        fcount[0] = k
     nn, ncur = collect_nodes(own_a, solid_a, n_a, own_b, solid_b, rim_b, n_b, nodes, ntype,
                              nx, ny, px, py, kind)
     for i in range(T.shape[0]):

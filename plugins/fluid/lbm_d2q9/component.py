@@ -145,9 +145,11 @@ class LbmD2Q9(Component):
         self.force_field = kernels.dummy_force(self.dtype)
         self.parity = 0
         self._macro_step = -1
-        #: bulk spans of the next step only (skip_next_step), else None
-        self._next_spans = None
+        #: rows of _split_cur the next step sweeps instead of the bulk spans
+        #: (skip_next_step, skip_buffers); 0: the bulk spans
+        self._split_k = np.zeros(1, np.int64)
         self._split_cur = np.empty((0, 3), np.int64)
+        self._split_args = None
 
     def _fields(self, sim):
         """rho and u computed once per step, whichever is asked first."""
@@ -167,8 +169,12 @@ class LbmD2Q9(Component):
             self._apply_ramps(self._ramps, sim.step_count)
             if sim.step_count + 1 >= max(r[3] for r in self._ramps):
                 self._ramps = []   # at full velocity from here on: nothing more to do
-        spans = self._next_spans
-        self._next_spans = None
+        # bulk spans less the cells a coupling asked to leave out of this step
+        k = self._split_k[0]
+        spans = None
+        if k:
+            self._split_k[0] = 0
+            spans = self._split_cur[:k]
         self.parity = kernels.step(self.kernels, self.f, self.parity, self.tables, self.par,
                                    self.force_field, spans)
 
@@ -178,21 +184,32 @@ class LbmD2Q9(Component):
         ignored) out of the next step only: a coupling that overwrites their
         whole result after the step (imb's deep interior cells) saves their
         collision, and finds their populations untouched in their nine slots
-        (AA: a cell's read and write slots are the same nine). Returns the
-        number of cells that will be skipped (only bulk cells can be: the
-        caller checks it got what it asked for)."""
+        (AA: a cell's read and write slots are the same nine; to its neighbours
+        a cell left out acts as a bounce-back node). Returns the number of cells
+        that will be skipped (only bulk cells can be: the caller checks it got
+        what it asked for)."""
+        a = self.skip_buffers(n)
+        k, removed = kernels.split_spans(a[0], a[1], cells, n, a[2], a[3], a[4], a[5])
+        a[6][0] = k
+        return removed
+
+    def skip_buffers(self, n):
+        """The arguments of ``kernels.split_spans`` for up to ``n`` runs, for a
+        coupling kernel that calls it itself: ``(spans, row_start, cur, meta,
+        row_head, nxt, count)``; writing ``count[0] = k`` (the rows of ``cur``
+        split_spans returned) makes the next step sweep ``cur[:k]`` only (what
+        :meth:`skip_next_step` does). The same arrays are returned until a
+        larger ``n`` is asked for or the tables change."""
         sp = self.tables.spans
-        if self._split_cur.shape[0] < sp.shape[0] + n:
+        a = self._split_args
+        if a is None or a[0] is not sp or self._split_cur.shape[0] < sp.shape[0] + n:
             m = sp.shape[0] + n + n // 4 + 16
             self._split_cur = np.empty((m, 3), np.int64)
-            self._split_meta = np.zeros(4, np.int64)
-            self._split_nxt = np.empty(m, np.int64)
-            self._row_start = kernels.span_row_start(sp, self.f.shape[1])
-            self._row_head = np.full(self.f.shape[1] + 1, -1, np.int64)
-        k, removed = kernels.split_spans(sp, self._row_start, cells, n, self._split_cur,
-                                         self._split_meta, self._row_head, self._split_nxt)
-        self._next_spans = self._split_cur[:k]
-        return removed
+            self._split_args = (sp, kernels.span_row_start(sp, self.f.shape[1]),
+                                self._split_cur, np.zeros(4, np.int64),
+                                np.full(self.f.shape[1] + 1, -1, np.int64),
+                                np.empty(m, np.int64), self._split_k)
+        return self._split_args
 
     def macroscopic(self):
         """(rho (ny, nx), u (ny, nx, 2)) in lattice units, for the current state."""
