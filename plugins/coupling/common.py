@@ -164,6 +164,7 @@ class CouplingBase(Component):
         self.static = self.n > 0 and not bool(np.any(self.moving_mask()))
         self.steps = 0
         self._prescribed = None
+        self._drift_all = None
 
     # -- particle state in lattice units ------------------------------------------
     def lattice_particles(self):
@@ -249,23 +250,29 @@ class CouplingBase(Component):
         """Without a DEM: prescribed particles move with their velocity, wrapped."""
         if self.has_dem or not self.n:
             return
+        d = self._drift_all
+        if d is not None:
+            # every particle prescribed: the same arithmetic in place, one call
+            # (its arguments kept: this runs every step)
+            drift(*d)
+            if self.periodic[0]:
+                np.remainder(d[0], self._box[0], out=d[0])
+            if self.periodic[1]:
+                np.remainder(d[1], self._box[1], out=d[1])
+            return
         m = self._prescribed
         if m is None:
             m = self._prescribed = np.flatnonzero(self.p.flag == PRESCRIBED)
             lx, ly = sim.scene.skeleton.domain.size
             self._box = (float(lx), float(ly))
+            if m.size == self.n:
+                p = self.p
+                self._drift_all = (p.x, p.y, p.theta, p.vx, p.vy, p.omega, self.units.dt)
+                return self.move_prescribed(sim)
         if not m.size:
             return
         p = self.p
         dt = self.units.dt
-        if m.size == self.n:
-            # every particle prescribed: the same arithmetic in place, one call
-            drift(p.x, p.y, p.theta, p.vx, p.vy, p.omega, dt)
-            if self.periodic[0]:
-                np.remainder(p.x, self._box[0], out=p.x)
-            if self.periodic[1]:
-                np.remainder(p.y, self._box[1], out=p.y)
-            return
         x = p.x[m] + p.vx[m] * dt
         y = p.y[m] + p.vy[m] * dt
         if self.periodic[0]:
