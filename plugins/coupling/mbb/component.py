@@ -50,15 +50,6 @@ class Mbb(CouplingBase):
             self.rim = [np.empty(cap, np.int8), np.empty(cap, np.int8)]
             self._lpa = np.empty((6, self.n))     # the lattice state of the step
             self._mark(0, lp)
-            # the nodes without a link, as row runs the fluid step leaves out
-            # (recomputed with the geometry; fixed particles keep these)
-            self._runs = np.empty((int(np.sum(2 * lp[5] + 3)) + 8, 3), np.int64)
-            self._nruns = np.zeros(1, np.int64)
-            self._nruns[0] = K.deep_runs(lp[0], lp[1], lp[5], self.nx, self.ny,
-                                         self.periodic[0], self.periodic[1], self._runs)
-            # the fluid's split buffers: the nodes without a link are left out of
-            # its steps (geometry_step)
-            self._skip_args = self.fluid.skip_buffers(self._runs.shape[0])
         self.nn = 0
 
     def _mark(self, b, lp):
@@ -101,7 +92,7 @@ class Mbb(CouplingBase):
             pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, not self.static,
             self.own[a], self.solid[a], self.nsolid[a], self.own[b], self.solid[b],
             self.rim[b], self.nsolid[b], self.nodes, self.ntype, self.refill, self.buf,
-            self.wr, self.corr, F, T, self._runs, self._nruns, *self._skip_args)
+            self.wr, self.corr, F, T)
         self.nsolid[b] = nsb
         if res <= K.ERR_ZOU_HE:
             c = int(self.nodes[K.ERR_ZOU_HE - res])

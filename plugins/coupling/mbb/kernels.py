@@ -74,7 +74,7 @@ import math
 import numpy as np
 from numba import njit
 
-from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide, split_spans
+from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
 from lbdem.state.lattice import CX, CY, OPPOSITE, W
 
@@ -136,45 +136,6 @@ def mark_solid(X, Y, R, nx, ny, px, py, own, cells, rim):
                         rim[m] = 0 if ax * ax + ay * ay < rm2 else 1
                         m += 1
     return m
-
-
-@njit(cache=True)
-def deep_runs(X, Y, R, nx, ny, px, py, runs):
-    """The nodes of :func:`mark_solid` with ``rim = 0`` (their eight neighbours
-    inside the particle: no link, nothing they hold reaches a fluid node), one
-    run per particle and row: ``runs[k] = (row, first column, last column)``,
-    for the fluid to leave out of its step (``LbmD2Q9.skip_next_step``). Rows
-    whose run would cross a periodic border are left out (their nodes are
-    swept, which costs time only). Returns the number of runs (at most
-    ``len(runs)``)."""
-    k = 0
-    for p in range(X.shape[0]):
-        j0 = int(math.floor(Y[p] - R[p] - 0.5))
-        j1 = int(math.ceil(Y[p] + R[p] - 0.5))
-        rm = R[p] - 1e-9
-        rm2 = rm * rm
-        for j in range(j0, j1 + 1):
-            jj = _wrap(j, ny, py)
-            if jj < 0:
-                continue
-            ay = abs(j + 0.5 - Y[p]) + 1.0
-            if 1.0 + ay * ay >= rm2:
-                continue
-            h = math.sqrt(rm2 - ay * ay) - 1.0
-            xa = int(math.floor(X[p] - 0.5 - h)) - 1
-            xb = int(math.ceil(X[p] - 0.5 + h)) + 1
-            # the test of mark_solid at the ends (monotone in |dx|)
-            while xa <= xb and (abs(xa + 0.5 - X[p]) + 1.0) ** 2 + ay * ay >= rm2:
-                xa += 1
-            while xb >= xa and (abs(xb + 0.5 - X[p]) + 1.0) ** 2 + ay * ay >= rm2:
-                xb -= 1
-            if xa > xb or xa < 0 or xb >= nx or k >= runs.shape[0]:
-                continue
-            runs[k, 0] = jj
-            runs[k, 1] = xa
-            runs[k, 2] = xb
-            k += 1
-    return k
 
 
 @njit(cache=True)
@@ -523,17 +484,12 @@ def close_links(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, 
 @njit(cache=True)
 def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px, py,
                   x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, remark, own_a, solid_a,
-                  n_a, own_b, solid_b, rim_b, n_b, nodes, ntype, refill, buf, wr, corr, F, T,
-                  runs, nruns, fspans, row_start, fcur, fmeta, frow_head, fnxt, fcount):
+                  n_a, own_b, solid_b, rim_b, n_b, nodes, ntype, refill, buf, wr, corr, F, T):
     """The geometry phase in one call: the lattice state ``lp[0:6] = (x, y) / dx,
     (vx, vy) dt / dx, omega dt, radius / dx`` (``CouplingBase.lattice_particles``),
     with ``remark`` the solid nodes of geometry b marked anew (:func:`clear_own`
     of its previous ``n_b`` nodes, :func:`mark_solid`), :func:`collect_nodes`
-    against geometry a, ``F, T`` zeroed, :func:`gather_nodes`; with ``remark``
-    also :func:`deep_runs` into ``runs`` (their count in ``nruns[0]``; kept as
-    they are without it), which the fluid's next step leaves out (``split_spans``
-    with the fluid's ``skip_buffers``: nothing the nodes without a link hold
-    reaches a fluid node, and they are not read or written here either).
+    against geometry a, ``F, T`` zeroed, :func:`gather_nodes`.
 
     Returns (solid nodes of b, nodes listed, current solid nodes listed, the
     gather's code)."""
@@ -544,10 +500,6 @@ def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_typ
     if remark:
         clear_own(solid_b, n_b, own_b)
         n_b = mark_solid(X, Y, R, nx, ny, px, py, own_b, solid_b, rim_b)
-        nruns[0] = deep_runs(X, Y, R, nx, ny, px, py, runs)
-    if nruns[0] > 0:
-        k, _ = split_spans(fspans, row_start, runs, nruns[0], fcur, fmeta, frow_head, fnxt)
-        fcount[0] = k
     nn, ncur = collect_nodes(own_a, solid_a, n_a, own_b, solid_b, rim_b, n_b, nodes, ntype,
                              nx, ny, px, py, kind)
     for i in range(T.shape[0]):

@@ -8,10 +8,7 @@ slots: per step
    particle, uncovered ones are refilled;
 2. collision of every node (the fluid's NumPy reference), solid nodes with
    a link (or newly covered) set to the equilibrium at density 1 and the
-   particle velocity; the nodes whose eight neighbours lie inside their
-   particle, which the fluid step leaves out (``kernels.deep_runs``), send back
-   what they received (an AA cell left out of a step keeps its populations in
-   its slots: its neighbours read them reversed);
+   particle velocity;
 3. streaming with ``np.roll`` and the domain-wall bounce-back (as the
    fluid's reference);
 4. the links fluid -> solid node are closed: the populations streamed out
@@ -71,24 +68,6 @@ class ReferenceMBB(ReferenceLBM):
         if not self.periodic[1]:
             ok &= (ys >= 0) & (ys < ny)
         return np.where(ok, a[..., ys % ny, xs % nx], fill)
-
-    def skipped(self, P):
-        """The nodes the fluid step leaves out: ``(|dx| + 1)^2 + (|dy| + 1)^2 <
-        (r - 1e-9)^2`` for some particle, rows whose run would cross a periodic
-        x border excepted (``kernels.deep_runs``)."""
-        m = np.zeros((self.ny, self.nx), bool)
-        for p in range(len(P["x"])):
-            X, Y, r = P["x"][p], P["y"][p], P["r"][p]
-            rm2 = (r - 1e-9) ** 2
-            for j in range(int(np.floor(Y - r - 0.5)), int(np.ceil(Y + r - 0.5)) + 1):
-                jj = j % self.ny if self.periodic[1] else j
-                if not 0 <= jj < self.ny:
-                    continue
-                row = [i for i in range(int(np.floor(X - r - 0.5)), int(np.ceil(X + r - 0.5)) + 1)
-                       if (abs(i + 0.5 - X) + 1) ** 2 + (abs(j + 0.5 - Y) + 1) ** 2 < rm2]
-                if row and row[0] >= 0 and row[-1] < self.nx:
-                    m[jj, row[0]:row[-1] + 1] = True
-        return m
 
     # -- step -------------------------------------------------------------------
     def _step(self):
@@ -163,8 +142,6 @@ class ReferenceMBB(ReferenceLBM):
             eq = equilibrium(np.ones((ny, nx)), us, vs)
             post[:, m] = eq[:, m]
             rho_c[m] = 1.0
-        skip = self.skipped(P)
-        post[:, skip] = G[OPPOSITE][:, skip]
         # 3. streaming and domain walls (as ReferenceLBM._step)
         Fn = np.empty_like(post)
         for q in range(9):
