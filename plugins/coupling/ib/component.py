@@ -118,7 +118,16 @@ class Ib(CouplingBase):
     @property
     def noslip_error(self) -> float:
         """Max over the markers of |U_k - u(X_k)| after the last forcing iteration
-        (lattice units; this step's, read when asked)."""
+        (lattice units; the last step's, computed when first asked: the override
+        path leaves it to K.noslip_after, from the arrays of that step)."""
+        if self._slip[0] < 0.0:
+            par = self.fluid.par
+            mk = self._mka
+            self._slip[0] = K.noslip_after(self._st[0], self._st[1], self._nm, self.width ** 2,
+                                           self._nu, self._node[0], self._node[1],
+                                           self._node[2], float(par[4]), float(par[5]),
+                                           float(par[6]), mk[2], mk[3], self._node[3],
+                                           self._node[4])
         return float(self._slip[0])
 
     @property
@@ -280,7 +289,7 @@ class Ib(CouplingBase):
         nm = mx.size
         err, slip0 = K.direct_forcing(st_node, st_w, nm, self.width ** 2, nu, rho, jx, jy,
                                       float(par[4]), float(par[5]), float(par[6]), ud, vd, dv,
-                                      self.config.iterations, fxn, fyn, Fx, Fy)
+                                      self.config.iterations, fxn, fyn, Fx, Fy, True)
         self._slip[0] = err
         self._slip[1] = slip0
         K.clear_field(self.field, self.unodes, self.nu, self.nx)

@@ -380,10 +380,12 @@ def correct_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, 
 
 @njit(cache=True)
 def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd, dv, iters,
-                   fxn, fyn, Fx, Fy):
+                   fxn, fyn, Fx, Fy, check):
     """Multi-direct forcing; fills the node forces ``fxn, fyn`` (nu) and the
     marker force densities ``Fx, Fy`` (nm). Returns (no-slip error after the
-    last iteration, slip before forcing), both max over markers."""
+    last iteration, slip before forcing), both max over markers; without
+    ``check`` the error after the last iteration is not computed (-1; one
+    interpolation less: :func:`noslip_after` gives it from the same arrays)."""
     # per node, once: the velocity without the IB force and the half-force
     # factor (u = u* + f / (2 rho)), so the interpolations divide by nothing
     usx = np.empty(nu)
@@ -402,6 +404,8 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
     slip0 = 0.0
     err = 0.0
     for it in range(iters + 1):
+        if it == iters and not check:
+            return -1.0, slip0
         err = 0.0
         for k in range(nm):
             ui = 0.0
@@ -439,6 +443,38 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
                     fxn[u] += st_w[k, s] * a
                     fyn[u] += st_w[k, s] * b
     return err, slip0
+
+
+@njit(cache=True)
+def noslip_after(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd, fxn, fyn):
+    """The no-slip error :func:`direct_forcing` returns with ``check``: the max
+    over the markers of ``|U_k - u(X_k)|`` with the final node forces (the same
+    arithmetic, from the arrays it left)."""
+    usx = np.empty(nu)
+    usy = np.empty(nu)
+    half = np.empty(nu)
+    for u in range(nu):
+        inv = 1.0 / rho[u]
+        usx[u] = (jx[u] + shift * gx) * inv
+        usy[u] = (jy[u] + shift * gy) * inv
+        half[u] = 0.5 * inv
+    err = 0.0
+    for k in range(nm):
+        ui = 0.0
+        vi = 0.0
+        for s in range(S):
+            u = st_node[k, s]
+            if u < 0:
+                continue
+            w = st_w[k, s]
+            ui += w * (usx[u] + half[u] * fxn[u])
+            vi += w * (usy[u] + half[u] * fyn[u])
+        ex = ud[k] - ui
+        ey = vd[k] - vi
+        e = math.sqrt(ex * ex + ey * ey)
+        if e > err:
+            err = e
+    return err
 
 
 @njit(cache=True)
@@ -592,8 +628,9 @@ def post_override(fl, buf, wr, corr, status, counts, unodes, parity, nx, ny, nya
     """The post phase of ``spreading: override``: the support nodes' moments from
     the fluid's result (:func:`fluid_result_moments`; nodes next to a wall were
     read before the step), :func:`direct_forcing` (node forces in the rows fx, fy
-    of ``node``, marker forces in the rows of ``marker``; ``slip`` = no-slip error
-    after it, slip before it), the reactions on F, T (zeroed first) plus, with
+    of ``node``, marker forces in the rows of ``marker``; ``slip`` = (-1: the
+    no-slip error after it is computed when asked, :func:`noslip_after`; the
+    slip before it)), the reactions on F, T (zeroed first) plus, with
     ``rigid``, the internal-mass terms ``imass``; :func:`correct_support`; the
     forces in SI with the history row ``hist[hk[0]]`` (``common.publish_si_at``).
     ``counts`` = (markers, support nodes) of :func:`geometry_override`: the
@@ -607,7 +644,7 @@ def post_override(fl, buf, wr, corr, status, counts, unodes, parity, nx, ny, nya
     S = width * width
     err, slip0 = direct_forcing(st_node, st_w, nm, S, nu, node[0], node[1], node[2], gx, gy,
                                 par_f[6], mk[2], mk[3], mk[4], iters, node[3], node[4],
-                                marker[0], marker[1])
+                                marker[0], marker[1], False)
     slip[0] = err
     slip[1] = slip0
     n = F.shape[0]
