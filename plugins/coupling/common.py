@@ -9,10 +9,13 @@ of a time step (``phase = ("geometry", "post_fluid")``):
   their AA slots for the parity of the coming step (the fluid component's
   ``coupling_slots`` / ``coupling_state``; see
   ``lbdem.plugins.fluid.lbm_d2q9.slots``);
-* the fluid component then runs over the whole grid, unchanged;
+* the fluid component then runs over the grid, unchanged, less the cells a
+  model asked it to leave out of this step (``skip_next_step``: cells whose
+  result the model writes whatever the fluid computes there);
 * ``run_post_fluid(sim)``: recompute the overridden cells with the model's
-  own collision and overwrite their write slots (the fluid's result there is
-  discarded), and put the exchanged momentum into the particles'
+  own collision (from the gathered populations, or from the fluid's own
+  result in their write slots where that is all the model needs) and
+  overwrite their write slots, and put the exchanged momentum into the particles'
   hydrodynamic force and torque, converted to SI once:
   ``sim.particles.hfx, hfy`` [N/m] and ``htorque`` [N] (per unit depth),
   which the DEM holds over its sub-steps.

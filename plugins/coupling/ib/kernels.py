@@ -378,6 +378,40 @@ def correct_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, 
                 fl[wr[u, q]] = o[q] + corr[u, q] * r
 
 
+@njit(cache=True, inline="always")
+def _node_velocities(nu, rho, jx, jy, gx, gy, shift):
+    """Per support node: the velocity without the IB force ``(j + shift g) / rho``
+    and the half-force factor ``1 / (2 rho)`` (``u = u* + f / (2 rho)``), so the
+    interpolations divide by nothing."""
+    usx = np.empty(nu)
+    usy = np.empty(nu)
+    half = np.empty(nu)
+    for u in range(nu):
+        inv = 1.0 / rho[u]
+        usx[u] = (jx[u] + shift * gx) * inv
+        usy[u] = (jy[u] + shift * gy) * inv
+        half[u] = 0.5 * inv
+    return usx, usy, half
+
+
+@njit(cache=True, inline="always")
+def _interpolate(k, st_node, st_w, S, usx, usy, half, fxn, fyn, rho):
+    """Marker k's interpolated velocity (with the node forces ``fxn, fyn``) and
+    density."""
+    ui = 0.0
+    vi = 0.0
+    ri = 0.0
+    for s in range(S):
+        u = st_node[k, s]
+        if u < 0:
+            continue
+        w = st_w[k, s]
+        ui += w * (usx[u] + half[u] * fxn[u])
+        vi += w * (usy[u] + half[u] * fyn[u])
+        ri += w * rho[u]
+    return ui, vi, ri
+
+
 @njit(cache=True)
 def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd, dv, iters,
                    fxn, fyn, Fx, Fy, check):
@@ -386,18 +420,10 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
     last iteration, slip before forcing), both max over markers; without
     ``check`` the error after the last iteration is not computed (-1; one
     interpolation less: :func:`noslip_after` gives it from the same arrays)."""
-    # per node, once: the velocity without the IB force and the half-force
-    # factor (u = u* + f / (2 rho)), so the interpolations divide by nothing
-    usx = np.empty(nu)
-    usy = np.empty(nu)
-    half = np.empty(nu)
+    usx, usy, half = _node_velocities(nu, rho, jx, jy, gx, gy, shift)
     for u in range(nu):
         fxn[u] = 0.0
         fyn[u] = 0.0
-        inv = 1.0 / rho[u]
-        usx[u] = (jx[u] + shift * gx) * inv
-        usy[u] = (jy[u] + shift * gy) * inv
-        half[u] = 0.5 * inv
     for k in range(nm):
         Fx[k] = 0.0
         Fy[k] = 0.0
@@ -408,17 +434,7 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
             return -1.0, slip0
         err = 0.0
         for k in range(nm):
-            ui = 0.0
-            vi = 0.0
-            ri = 0.0
-            for s in range(S):
-                u = st_node[k, s]
-                if u < 0:
-                    continue
-                w = st_w[k, s]
-                ui += w * (usx[u] + half[u] * fxn[u])
-                vi += w * (usy[u] + half[u] * fyn[u])
-                ri += w * rho[u]
+            ui, vi, ri = _interpolate(k, st_node, st_w, S, usx, usy, half, fxn, fyn, rho)
             ex = ud[k] - ui
             ey = vd[k] - vi
             e = math.sqrt(ex * ex + ey * ey)
@@ -450,25 +466,10 @@ def noslip_after(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd, f
     """The no-slip error :func:`direct_forcing` returns with ``check``: the max
     over the markers of ``|U_k - u(X_k)|`` with the final node forces (the same
     arithmetic, from the arrays it left)."""
-    usx = np.empty(nu)
-    usy = np.empty(nu)
-    half = np.empty(nu)
-    for u in range(nu):
-        inv = 1.0 / rho[u]
-        usx[u] = (jx[u] + shift * gx) * inv
-        usy[u] = (jy[u] + shift * gy) * inv
-        half[u] = 0.5 * inv
+    usx, usy, half = _node_velocities(nu, rho, jx, jy, gx, gy, shift)
     err = 0.0
     for k in range(nm):
-        ui = 0.0
-        vi = 0.0
-        for s in range(S):
-            u = st_node[k, s]
-            if u < 0:
-                continue
-            w = st_w[k, s]
-            ui += w * (usx[u] + half[u] * fxn[u])
-            vi += w * (usy[u] + half[u] * fyn[u])
+        ui, vi, _ = _interpolate(k, st_node, st_w, S, usx, usy, half, fxn, fyn, rho)
         ex = ud[k] - ui
         ey = vd[k] - vi
         e = math.sqrt(ex * ex + ey * ey)

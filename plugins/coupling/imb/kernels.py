@@ -6,8 +6,10 @@ Immersed moving boundary / partially saturated cells (Noble & Torczynski
 
     f*_i = f_i + (1 - B) (f^c_i - f_i) + sum_p B_p Omega^s_{p,i}
 
-* ``f^c`` is the fluid's own post-collision state of the cell (the same
-  ``_collide`` the fluid kernels use: BGK or TRT, with its forcing), so
+* ``f^c`` is the fluid's own post-collision state of the cell: for an
+  ordinary cell what the fluid step has just written to its slots, for a cell
+  with a table row (next to a wall) the same ``_collide`` the fluid kernels
+  use (BGK or TRT, with its forcing), so
   ``(1 - B)(f^c - f) = -(1 - B)[omega (f - f^eq) - S]``;
 * ``B = B(eps, tau)`` (paper eq 19, ``B2``) or ``B = eps`` (``B1``), with
   ``eps = min(1, sum_p eps_p)``; particle p's share is
@@ -34,7 +36,9 @@ Immersed moving boundary / partially saturated cells (Noble & Torczynski
   only exchange populations with fully covered cells, whose bounce-back
   shields the outside flow (a deep cell there gets f* = f^eq(rho, u_s));
   their momentum change is counted in the force,
-  so the momentum balance stays exact.
+  so the momentum balance stays exact. As row spans (the default), the fluid
+  step leaves them out (``LbmD2Q9.skip_next_step``): the post-pass finds their
+  pre-collision populations in place.
 
 Force on particle p from the cell (lattice units, momentum per step):
 ``F_p = -B_p sum_i Omega^s_{p,i} e_i`` over all directions (``standard``:
@@ -102,6 +106,16 @@ def _equilibrium_by_pairs(rho, us, vs):
     sd = r2 * (base + 0.5 * cd * cd)
     return (W[0] * rho * base, sa + r1 * ca, sb + r1 * cb, sa - r1 * ca, sb - r1 * cb,
             sc + r2 * cc, sd + r2 * cd, sc - r2 * cc, sd - r2 * cd)
+
+
+@njit(cache=True, inline="always")
+def _deep_force(fmode, rho, jx, jy, us, vs):
+    """Force of a deep interior cell on its particle (f* = f^eq(rho, u_s)):
+    ``-(rho u_s - j)`` (standard); none with the paper's force (every neighbour
+    is covered)."""
+    if fmode == FORCE_PAPER:
+        return 0.0, 0.0
+    return jx - rho * us, jy - rho * vs
 
 
 @njit(cache=True, inline="always")
@@ -345,12 +359,7 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 fl[o6 + x] = e7
                 fl[o7 + x] = e6
                 fl[o8 + x] = e8
-                if fmode == FORCE_PAPER:
-                    fpx = 0.0
-                    fpy = 0.0
-                else:
-                    fpx = jx - rho * usr
-                    fpy = jy - rho * vs
+                fpx, fpy = _deep_force(fmode, rho, jx, jy, usr, vs)
                 if direct:
                     # running sums in registers: the same additions in the same
                     # order as F[p] += ... per cell
@@ -422,12 +431,7 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
             else:
                 for q in range(9):
                     fl[wr[u, q]] = eq[q]
-            if fmode == FORCE_PAPER:
-                fpx = 0.0
-                fpy = 0.0
-            else:
-                fpx = jx - rho * us
-                fpy = jy - rho * vs
+            fpx, fpy = _deep_force(fmode, rho, jx, jy, us, vs)
             if direct:
                 F[p, 0] += fpx
                 F[p, 1] += fpy
