@@ -378,7 +378,7 @@ def correct_support(fl, buf, wr, corr, status, nu, unodes, parity, nx, ny, nya, 
                 fl[wr[u, q]] = o[q] + corr[u, q] * r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def _node_velocities(nu, rho, jx, jy, gx, gy, shift):
     """Per support node: the velocity without the IB force ``(j + shift g) / rho``
     and the half-force factor ``1 / (2 rho)`` (``u = u* + f / (2 rho)``), so the
@@ -394,22 +394,26 @@ def _node_velocities(nu, rho, jx, jy, gx, gy, shift):
     return usx, usy, half
 
 
-@njit(cache=True, inline="always")
-def _interpolate(k, st_node, st_w, S, usx, usy, half, fxn, fyn, rho):
-    """Marker k's interpolated velocity (with the node forces ``fxn, fyn``) and
-    density."""
-    ui = 0.0
-    vi = 0.0
-    ri = 0.0
-    for s in range(S):
-        u = st_node[k, s]
-        if u < 0:
-            continue
-        w = st_w[k, s]
-        ui += w * (usx[u] + half[u] * fxn[u])
-        vi += w * (usy[u] + half[u] * fyn[u])
-        ri += w * rho[u]
-    return ui, vi, ri
+@njit(cache=True, nogil=True)
+def _interpolate(nm, st_node, st_w, S, usx, usy, half, fxn, fyn, rho, ui, vi, ri):
+    """Every marker's interpolated velocity (with the node forces ``fxn, fyn``)
+    and density into ``ui, vi, ri``. (All markers per call: a helper taking
+    arrays pays their reference counts per call, inlined or not.)"""
+    for k in range(nm):
+        a = 0.0
+        b = 0.0
+        r = 0.0
+        for s in range(S):
+            u = st_node[k, s]
+            if u < 0:
+                continue
+            w = st_w[k, s]
+            a += w * (usx[u] + half[u] * fxn[u])
+            b += w * (usy[u] + half[u] * fyn[u])
+            r += w * rho[u]
+        ui[k] = a
+        vi[k] = b
+        ri[k] = r
 
 
 @njit(cache=True)
@@ -429,20 +433,23 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
         Fy[k] = 0.0
     slip0 = 0.0
     err = 0.0
+    ui = np.empty(nm)
+    vi = np.empty(nm)
+    ri = np.empty(nm)
     for it in range(iters + 1):
         if it == iters and not check:
             return -1.0, slip0
         err = 0.0
+        _interpolate(nm, st_node, st_w, S, usx, usy, half, fxn, fyn, rho, ui, vi, ri)
         for k in range(nm):
-            ui, vi, ri = _interpolate(k, st_node, st_w, S, usx, usy, half, fxn, fyn, rho)
-            ex = ud[k] - ui
-            ey = vd[k] - vi
+            ex = ud[k] - ui[k]
+            ey = vd[k] - vi[k]
             e = math.sqrt(ex * ex + ey * ey)
             if e > err:
                 err = e
             if it < iters:
-                Fx[k] += 2.0 * ri * ex
-                Fy[k] += 2.0 * ri * ey
+                Fx[k] += 2.0 * ri[k] * ex
+                Fy[k] += 2.0 * ri[k] * ey
         if it == 0:
             slip0 = err
         if it == iters:
@@ -467,11 +474,14 @@ def noslip_after(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd, f
     over the markers of ``|U_k - u(X_k)|`` with the final node forces (the same
     arithmetic, from the arrays it left)."""
     usx, usy, half = _node_velocities(nu, rho, jx, jy, gx, gy, shift)
+    ui = np.empty(nm)
+    vi = np.empty(nm)
+    ri = np.empty(nm)
+    _interpolate(nm, st_node, st_w, S, usx, usy, half, fxn, fyn, rho, ui, vi, ri)
     err = 0.0
     for k in range(nm):
-        ui, vi, _ = _interpolate(k, st_node, st_w, S, usx, usy, half, fxn, fyn, rho)
-        ex = ud[k] - ui
-        ey = vd[k] - vi
+        ex = ud[k] - ui[k]
+        ey = vd[k] - vi[k]
         e = math.sqrt(ex * ex + ey * ey)
         if e > err:
             err = e

@@ -417,7 +417,11 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
             (eq[0], eq[1], eq[2], eq[3], eq[4], eq[5], eq[6],
              eq[7], eq[8]) = _equilibrium_by_pairs(rho, us, vs)
             k = kk[u]
-            if deep:
+            if k >= 0:
+                for q in range(9):
+                    fl[wr[u, q]] = eq[q] + corr_t[k, q] * rho
+            else:
+                # an ordinary cell: its write slots by the AA rule (no wrap)
                 base = y * nxa + x
                 if parity == 0:
                     for q in range(9):
@@ -425,12 +429,6 @@ def _cells(u0, u1, fl, buf, wr, kk, corr_t, status, ucell, ustart, e_pid, e_bp, 
                 else:
                     for q in range(9):
                         fl[q * pl + base + CY[q] * nxa + CX[q]] = eq[q]
-            elif k >= 0:
-                for q in range(9):
-                    fl[wr[u, q]] = eq[q] + corr_t[k, q] * rho
-            else:
-                for q in range(9):
-                    fl[wr[u, q]] = eq[q]
             fpx, fpy = _deep_force(fmode, rho, jx, jy, us, vs)
             if direct:
                 F[p, 0] += fpx
@@ -665,22 +663,40 @@ def post_one_call(fl, buf, wr, kk, corr_t, status, counts, ucell, ustart, e_pid,
 PARALLEL_MIN_CELLS = 1024
 
 
-@njit(cache=True, inline="always")
-def _slots_gather(u, ucell, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr, kk, status, fl,
-                  buf):
-    c = ucell[u]
-    y = c // nx
-    x = c - y * nx
-    k = kind[y, x]
-    if k == -2:
-        status[u] = 2
+@njit(cache=True, nogil=True)
+def _slots_gather(u0, u1, ucell, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr, kk, status,
+                  fl, buf):
+    """Cells u0 <= u < u1 of :func:`slots_gather`. (A range per call, not a cell:
+    a helper taking arrays, even inlined, pays their reference counts per call,
+    measured 10x slower here.)"""
+    pl = nya * nxa
+    for u in range(u0, u1):
+        c = ucell[u]
+        y = c // nx
+        x = c - y * nx
+        k = kind[y, x]
+        if k == -2:
+            status[u] = 2
+            kk[u] = -1
+            continue
+        status[u] = 0
+        if k >= 0:
+            kk[u] = k
+            for q in range(9):
+                buf[u, q] = fl[rd_t[parity, k, q]]
+                wr[u, q] = wr_t[parity, k, q]
+            continue
+        # an ordinary cell (never on the domain border: no wrap): read by the AA
+        # rule (the kind read once; no write slots stored, _cells computes them
+        # by the same rule for kk = -1)
         kk[u] = -1
-        return
-    status[u] = 0
-    kk[u] = k if k >= 0 else -1
-    for q in range(9):
-        buf[u, q] = fl[slot_of(q, y, x, parity, True, nx, ny, nya, nxa, kind, rd_t, wr_t)]
-        wr[u, q] = slot_of(q, y, x, parity, False, nx, ny, nya, nxa, kind, rd_t, wr_t)
+        base = y * nxa + x
+        if parity == 0:
+            for q in range(9):
+                buf[u, q] = fl[q * pl + base]
+        else:
+            for q in range(9):
+                buf[u, q] = fl[OPPOSITE[q] * pl + base - CY[q] * nxa - CX[q]]
 
 
 @njit(cache=True, parallel=True, nogil=True)
@@ -771,18 +787,19 @@ def slots_gather(ucell, nu, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr, kk, 
     index, -1 for an ordinary cell), its write slots for ``parity`` and the
     gather of its read slots (``slots.slot_of``: the addressing of
     ``slots.cell_slots`` without storing the read slots and wall terms)."""
-    for u in range(nu):
-        _slots_gather(u, ucell, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr, kk, status, fl,
-                      buf)
+    _slots_gather(0, nu, ucell, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr, kk, status, fl,
+                  buf)
 
 
 @njit(cache=True, parallel=True, nogil=True)
 def slots_gather_parallel(ucell, nu, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr, kk,
                           status, fl, buf):
-    """:func:`slots_gather` over threads (from PARALLEL_MIN_CELLS cells)."""
-    for u in prange(nu):
-        _slots_gather(u, ucell, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr, kk, status, fl,
-                      buf)
+    """:func:`slots_gather` over threads (from PARALLEL_MIN_CELLS cells), in
+    chunks of ``CHUNK`` cells."""
+    nch = (nu + CHUNK - 1) // CHUNK
+    for ch in prange(nch):
+        _slots_gather(ch * CHUNK, min(nu, (ch + 1) * CHUNK), ucell, nx, ny, parity, nya, nxa,
+                      kind, rd_t, wr_t, wr, kk, status, fl, buf)
 
 
 @njit(cache=True)
