@@ -1,11 +1,14 @@
 """Coupling cost against the pure fluid (issue 5 performance targets).
 
-    python3 benchmarks/coupling_perf.py [--case big|dkt|all] [--models imb,mbb,ib]
+    python3 benchmarks/coupling_perf.py [--case big|dkt|dkt_touching|all] [--models imb,mbb,ib]
                                         [--steps N] [--repeat R] [--threads T]
 
 * ``big``: periodic 2048^2 box, one disk of radius 10 cells moving at
   0.02 dx/dt (prescribed: the geometry is recomputed every step). Target:
   >= 95 % of the pure-fluid MLUPS.
+* ``dkt_touching``: the ``dkt`` scene with the second disk half a cell below
+  the first (their bounding boxes overlap, as when the DKT's disks draft and
+  kiss: the models' general geometry path). No target of its own.
 * ``dkt``: 200 x 800 cells, walls all round, two disks of radius 20 cells
   moving (prescribed, 0.02 dx/dt). Target: >= 85 %.
 
@@ -35,7 +38,8 @@ def scene(case, model=None, motion="prescribed"):
     else:
         nx, ny = 200, 800
         parts = [{"position": [100.0, 600.0], "radius": 20.0},
-                 {"position": [102.0, 500.0], "radius": 20.0}]
+                 {"position": [100.0, 560.5] if case == "dkt_touching" else [102.0, 500.0],
+                  "radius": 20.0}]
         bnd = {"x": "wall", "y": "wall"}
     d = {"name": f"perf_{case}", "domain": {"size": [float(nx), float(ny)], "cells": [nx, ny]},
          "fluid": {"type": "lbm_d2q9", "density": 1.0, "viscosity": 0.1, "tau": 0.8,
@@ -93,7 +97,7 @@ def measure_model(sc, steps, repeat, threads):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", choices=["big", "dkt", "all"], default="all")
+    ap.add_argument("--case", choices=["big", "dkt", "dkt_touching", "all"], default="all")
     ap.add_argument("--models", default="imb,mbb,ib")
     ap.add_argument("--steps", type=int, default=None)
     ap.add_argument("--repeat", type=int, default=5)
