@@ -416,6 +416,14 @@ def _interpolate(nm, st_node, st_w, S, usx, usy, half, fxn, fyn, rho, ui, vi, ri
         ri[k] = r
 
 
+@njit(cache=True, inline="always")
+def _slip(u_des, v_des, ui, vi):
+    """A marker's slip ``U - u(X)``: its components and magnitude (scalars)."""
+    ex = u_des - ui
+    ey = v_des - vi
+    return ex, ey, math.sqrt(ex * ex + ey * ey)
+
+
 @njit(cache=True)
 def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd, dv, iters,
                    fxn, fyn, Fx, Fy, check):
@@ -442,11 +450,8 @@ def direct_forcing(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd,
         err = 0.0
         _interpolate(nm, st_node, st_w, S, usx, usy, half, fxn, fyn, rho, ui, vi, ri)
         for k in range(nm):
-            ex = ud[k] - ui[k]
-            ey = vd[k] - vi[k]
-            e = math.sqrt(ex * ex + ey * ey)
-            if e > err:
-                err = e
+            ex, ey, e = _slip(ud[k], vd[k], ui[k], vi[k])
+            err = max(err, e)
             if it < iters:
                 Fx[k] += 2.0 * ri[k] * ex
                 Fy[k] += 2.0 * ri[k] * ey
@@ -480,11 +485,7 @@ def noslip_after(st_node, st_w, nm, S, nu, rho, jx, jy, gx, gy, shift, ud, vd, f
     _interpolate(nm, st_node, st_w, S, usx, usy, half, fxn, fyn, rho, ui, vi, ri)
     err = 0.0
     for k in range(nm):
-        ex = ud[k] - ui[k]
-        ey = vd[k] - vi[k]
-        e = math.sqrt(ex * ex + ey * ey)
-        if e > err:
-            err = e
+        err = max(err, _slip(ud[k], vd[k], ui[k], vi[k])[2])
     return err
 
 

@@ -109,6 +109,16 @@ def _equilibrium_by_pairs(rho, us, vs):
 
 
 @njit(cache=True, inline="always")
+def _aa_read(q, base, parity, pl, nxa):
+    """Flat slot an ordinary cell (``base = y * nxa + x``, never on the domain
+    border: no wrap) reads population q from: parity 0 (q, x), parity 1
+    (opposite q, x - c_q). Scalars only (see _slots_gather)."""
+    if parity == 0:
+        return q * pl + base
+    return OPPOSITE[q] * pl + base - CY[q] * nxa - CX[q]
+
+
+@njit(cache=True, inline="always")
 def _deep_force(fmode, rho, jx, jy, us, vs):
     """Force of a deep interior cell on its particle (f* = f^eq(rho, u_s)):
     ``-(rho u_s - j)`` (standard); none with the paper's force (every neighbour
@@ -691,12 +701,8 @@ def _slots_gather(u0, u1, ucell, nx, ny, parity, nya, nxa, kind, rd_t, wr_t, wr,
         # by the same rule for kk = -1)
         kk[u] = -1
         base = y * nxa + x
-        if parity == 0:
-            for q in range(9):
-                buf[u, q] = fl[q * pl + base]
-        else:
-            for q in range(9):
-                buf[u, q] = fl[OPPOSITE[q] * pl + base - CY[q] * nxa - CX[q]]
+        for q in range(9):
+            buf[u, q] = fl[_aa_read(q, base, parity, pl, nxa)]
 
 
 @njit(cache=True, parallel=True, nogil=True)
@@ -1124,12 +1130,8 @@ def _ring_cells(r0, r1, ring_e, cells, fracs, tau, mode, nx, parity, nya, nxa, k
             status[r] = 0
             kk[r] = -1
             base = y * nxa + x
-            if parity == 0:
-                for q in range(9):
-                    buf[r, q] = fl[q * pl + base]
-            else:
-                for q in range(9):
-                    buf[r, q] = fl[OPPOSITE[q] * pl + base - CY[q] * nxa - CX[q]]
+            for q in range(9):
+                buf[r, q] = fl[_aa_read(q, base, parity, pl, nxa)]
         elif k == -2:
             status[r] = 2
             kk[r] = -1
