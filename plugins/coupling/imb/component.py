@@ -237,8 +237,9 @@ class Imb(CouplingBase):
 
     def _fast_args(self):
         """The arguments of geometry_step and post_one_call for parity 0 and 1, and
-        the fluid's parameters they were built with (``self._fast``: rebuilt when
-        a buffer is replaced, the history grows or the fluid's parameters change).
+        the fluid's parameters and skip buffers they were built with (``self._fast``:
+        rebuilt when a buffer is replaced, the history grows, the fluid's parameters
+        change or it hands out new skip buffers).
         The post call writes ``self.force``, ``self.torque`` (kept between steps)."""
         st, u, pa, fl = self.st, self.units, self.p, self.fluid
         flat = fl.f.reshape(-1)
@@ -261,7 +262,7 @@ class Imb(CouplingBase):
                   tsi, pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk),
                  None)
                 for q in (0, 1)]
-        return (geo[0], geo[1], post[0], post[1], fl.par)
+        return (geo[0], geo[1], post[0], post[1], fl.par, fl.skip_version)
 
     def _geometry_step(self, pa, parity) -> None:
         """``self._one_call``: lattice state, lists, spans, slots and gather in
@@ -393,7 +394,8 @@ class Imb(CouplingBase):
             return
         if self._one_call:
             f = self._fast
-            if f is None or f[4] is not self.fluid.par:
+            fl = self.fluid
+            if f is None or f[4] is not fl.par or f[5] != fl.skip_version:
                 f = self._fast = self._fast_args()
             nu = K.geometry_step(*f[p])
             if nu >= 0:

@@ -150,6 +150,8 @@ class LbmD2Q9(Component):
         self._split_k = np.zeros(1, np.int64)
         self._split_cur = np.empty((0, 3), np.int64)
         self._split_args = None
+        #: incremented whenever skip_buffers hands out new arrays
+        self.skip_version = 0
 
     def _fields(self, sim):
         """rho and u computed once per step, whichever is asked first."""
@@ -199,7 +201,8 @@ class LbmD2Q9(Component):
         row_head, nxt, count)``; writing ``count[0] = k`` (the rows of ``cur``
         split_spans returned) makes the next step sweep ``cur[:k]`` only (what
         :meth:`skip_next_step` does). The same arrays are returned until a
-        larger ``n`` is asked for or the tables change."""
+        larger ``n`` is asked for or the tables change; ``skip_version`` counts the
+        changes (a caller that keeps the arrays compares it)."""
         sp = self.tables.spans
         a = self._split_args
         if a is None or a[0] is not sp or self._split_cur.shape[0] < sp.shape[0] + n:
@@ -209,6 +212,7 @@ class LbmD2Q9(Component):
                                 self._split_cur, np.zeros(4, np.int64),
                                 np.full(self.f.shape[1] + 1, -1, np.int64),
                                 np.empty(m, np.int64), self._split_k)
+            self.skip_version += 1
         return self._split_args
 
     def macroscopic(self):
