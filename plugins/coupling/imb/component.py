@@ -97,10 +97,7 @@ class Imb(CouplingBase):
         #: path on one thread with the built-in sector_triangle strategy
         self._one_call = bool(self._fusable and self.use_spans and not self._threaded
                               and type(self.sf)._kernel is SectorTriangle._kernel)
-        self._sargs = None
         self._skip = self.fluid.skip_next_step
-        self._F = np.zeros((self.n, 2))
-        self._T = np.zeros(self.n)
 
     def _alloc(self, m):
         if m <= self.cap:
@@ -125,7 +122,6 @@ class Imb(CouplingBase):
         self._slot_cache = {}
         self._pargs = None
         self._gargs = None
-        self._sargs = None
         self._fast = None
 
     # -- geometry ---------------------------------------------------------------
@@ -235,6 +231,14 @@ class Imb(CouplingBase):
         if self._skip(self.spans, self.nspans) != self.ndeep:
             self._skip_mismatch()
 
+    def _fast_current(self):
+        """``self._fast``, rebuilt when stale (see :meth:`_fast_args`)."""
+        f = self._fast
+        fl = self.fluid
+        if f is None or f[4] is not fl.par or f[5] != fl.skip_version:
+            f = self._fast = self._fast_args()
+        return f
+
     def _fast_args(self):
         """The arguments of geometry_step and post_one_call for parity 0 and 1, and
         the fluid's parameters and skip buffers they were built with (``self._fast``:
@@ -268,18 +272,7 @@ class Imb(CouplingBase):
         """``self._one_call``: lattice state, lists, spans, slots and gather in
         one kernel call (K.geometry_step); boxes that are not disjoint go
         through :meth:`update_geometry`."""
-        a = self._sargs
-        if a is None:
-            st, u = self.st, self.units
-            a = self._sargs = (
-                (1.0 / u.dx, u.dt / u.dx, u.dt, self._lpbuf, self.moving_ids, self.tau,
-                 self.wmode, self.nx, self.ny, self.periodic[0], self.periodic[1]),
-                (st.nya, st.nxa, st.kind, st.rd, st.wr, st.zh_type, self.has_open_faces,
-                 self.ucell, self.ustart, self.e_pid, self.e_bp, self.bcell, self.interior,
-                 self.wr, self.kk, self.status, self.fluid.f.reshape(-1), self.buf, self.spans,
-                 self.ring_e, self._counts))
-        nu = K.geometry_step(pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, *a[0], parity,
-                             *a[1], self._cb, self._fb, *self._skip_args())
+        nu = K.geometry_step(*self._fast_current()[parity])
         cnt = self._counts
         if nu == K.GEO_GROW:
             need = int(cnt[2])
@@ -393,15 +386,12 @@ class Imb(CouplingBase):
         if not self.n:
             return
         if self._one_call:
-            f = self._fast
-            fl = self.fluid
-            if f is None or f[4] is not fl.par or f[5] != fl.skip_version:
-                f = self._fast = self._fast_args()
+            f = self._fast_current()
             nu = K.geometry_step(*f[p])
             if nu >= 0:
                 cnt = self._counts
                 self.nu = nu
-                self.nspans = ns = int(cnt[0])
+                self.nspans = int(cnt[0])
                 self.ndeep = int(cnt[1])
                 self._m = int(cnt[2])
                 self._postcall = f[2 + p]
