@@ -22,6 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from lbdem import argpack
 from lbdem.plugins.fluid.lbm_d2q9 import slots as S
 from lbdem.plugins.solid_fraction.common import SolidFractionStrategy
 from lbdem.plugins.solid_fraction.sector_triangle.component import SectorTriangle
@@ -275,15 +276,24 @@ class Imb(CouplingBase):
                 self._rows_b, self.wr, flat, self.buf, self.spans, self.ring_e, self._counts,
                 self._cb, self._fb, *self._skip_args())
                for q in (0, 1)]
-        post = [(K.post_one_call,
-                 (flat, self.buf, self.wr, st.corr, self._rows_i, self._rows_f, self._rows_b,
+        pargs = [(flat, self.buf, self.wr, st.corr, self._rows_i, self._rows_f, self._rows_b,
                   self._counts, self.nx, self.ny, self.periodic[0], self.periodic[1],
                   self._lpbuf, self.inside, self.op, self.fmode, fl.par, st.relax, st.forcing,
                   self.force, self.torque, q, st.nya, st.nxa, self.spans, fsi, tsi, pa.hfx,
-                  pa.hfy, pa.htorque, self._hist_arg, self._hk),
-                 None)
-                for q in (0, 1)]
-        return (geo[0], geo[1], post[0], post[1], fl.par, fl.skip_version)
+                  pa.hfy, pa.htorque, self._hist_arg, self._hk)
+                 for q in (0, 1)]
+        # the per-step calls through one table each (lbdem.argpack; the plain
+        # kernels under NUMBA_DISABLE_JIT): (function, arguments, pack)
+        # (the trampolines are compiled for float64 populations)
+        f64 = flat.dtype == np.float64
+        gcall = [argpack.packed_call(K.geometry_step_packed, K.geometry_step,
+                                     K.GEOMETRY_STEP_SPEC, g, f64) for g in geo]
+        post = []
+        for q in (0, 1):
+            fn, args, pack = argpack.packed_call(K.post_one_call_packed, K.post_one_call,
+                                                 K.POST_ONE_CALL_SPEC, pargs[q], f64)
+            post.append((fn, args, None, pack))
+        return (geo[0], geo[1], post[0], post[1], fl.par, fl.skip_version, gcall[0], gcall[1])
 
     def _geometry_step(self, pa, parity) -> None:
         """``self._one_call``: lattice state, lists, spans, slots and gather in
@@ -404,7 +414,8 @@ class Imb(CouplingBase):
             return
         if self._one_call:
             f = self._fast_current()
-            nu = K.geometry_step(*f[p])
+            fn, args, _ = f[6 + p]
+            nu = fn(*args)
             if nu >= 0:
                 # nu, nspans, ndeep, _m: in _counts, set by the kernel
                 self._postcall = f[2 + p]
@@ -439,7 +450,7 @@ class Imb(CouplingBase):
             h, k = self._history_slot()
             self._postcall = (post, (*head, self.nu, *mid, F, T, self.fe, self.te, p,
                                      self.nspans, *tail, pa.hfx, pa.hfy, pa.htorque, h, k),
-                              self._FT)
+                              self._FT, None)
             return
         self._lp = lp = self.lattice_particles()
         X, Y, U, V, OM, R = lp
@@ -490,7 +501,7 @@ class Imb(CouplingBase):
             return
         if self._fusable:
             # the mixed collision, the forces and their SI values in one call
-            post, args, FT = self._postcall
+            post, args, FT, _ = self._postcall
             if FT is None:
                 # post_one_call: it also counts the step and its history row
                 if post(*args):
