@@ -104,8 +104,11 @@ def test_readonly_and_unknown_codes_refused():
 
 def test_packed_call_without_jit(monkeypatch):
     args = _args()
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", False)
     fn, a, keep = ap.packed_call(_trampoline, _kernel, SPEC, args)
     assert fn is _trampoline and a[0] is keep.table
+    fn, a, keep = ap.packed_call(_trampoline, _kernel, SPEC, args, applies=False)
+    assert fn is _kernel and a == args and keep is None
     monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
     fn, a, keep = ap.packed_call(_trampoline, _kernel, SPEC, args)
     assert fn is _kernel and a == args and keep is None
