@@ -31,7 +31,7 @@ Under ``NUMBA_DISABLE_JIT=1`` (kernels run as Python) there is no trampoline:
 :func:`packed_call` then hands back the kernel with its plain arguments.
 
 Spec codes (one per argument): ``"f8[:]"``, ``"i8[:,:]"``, ``"u1[:,:,:]"``...
-(dtype ``f8``, ``i8``, ``i1``, ``u1``; one ``:`` per dimension, at most three),
+(dtype ``f8``, ``i8``, ``i4``, ``i1``, ``u1``; one ``:`` per dimension, at most three),
 ``"f8"``, ``"i8"``, ``"b1"`` (scalars), ``"f8*16"`` (a tuple of 16 floats,
 stored as an array of the pack).
 """
@@ -46,8 +46,8 @@ from numba.extending import intrinsic
 #: slots of the table per argument
 SLOTS = 4
 #: the dtypes a spec may name
-DTYPES = {"f8": np.dtype(np.float64), "i8": np.dtype(np.int64), "i1": np.dtype(np.int8),
-          "u1": np.dtype(np.uint8)}
+DTYPES = {"f8": np.dtype(np.float64), "i8": np.dtype(np.int64), "i4": np.dtype(np.int32),
+          "i1": np.dtype(np.int8), "u1": np.dtype(np.uint8)}
 
 
 def enabled() -> bool:

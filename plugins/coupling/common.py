@@ -74,6 +74,16 @@ def scene_error(scene, msg, loc=("coupling",)):
                        key=".".join(map(str, loc)))
 
 
+def count_entry(i: int, doc: str) -> property:
+    """An int attribute stored in ``self._counts[i]`` (written by the kernels)."""
+    def get(self) -> int:
+        return int(self._counts[i])
+
+    def put(self, v: int) -> None:
+        self._counts[i] = v
+    return property(get, put, doc=doc)
+
+
 class CouplingBase(Component):
     """Base of the coupling models: particle state in lattice units, the
     two-phase life cycle, forces to SI, kinematic motion without a DEM."""

@@ -25,6 +25,7 @@ import warnings
 
 import numpy as np
 
+from lbdem import argpack
 from lbdem.state.particles import FREE
 
 from ..common import _NO_ROW, CouplingBase, CouplingError, scene_error
@@ -213,7 +214,10 @@ class Ib(CouplingBase):
         if not args[21]:                  # remark: a fixed marker set is kept
             args = args[:21] + (not self._nm,) + args[22:27] + (self._nm,) + args[28:30] + (
                 self._nu,) + args[31:]
-        nm, nu, res = K.geometry_override(*args)
+            nm, nu, res = K.geometry_override(*args)
+        else:
+            fn, a, _ = f[4 + p]
+            nm, nu, res = fn(*a)
         if res == 1:                      # more markers than the arrays hold: grow, redo
             self._buffers(-nm)
             return self._geometry_override(p)
@@ -251,7 +255,16 @@ class Ib(CouplingBase):
                  self._rigid, self._imass, self.force, self.torque, self._slip, fsi, tsi,
                  pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
                 for q in (0, 1)]
-        return (geo[0], geo[1], post[0], post[1])
+        # the per-step calls through one table each (lbdem.argpack; the plain kernels
+        # under NUMBA_DISABLE_JIT or a float32 fluid): (function, arguments, pack);
+        # the geometry's only where its arguments stay the same (remark)
+        f64 = fl.dtype == np.float64
+        gcall = [argpack.packed_call(K.geometry_override_packed, K.geometry_override,
+                                     K.GEOMETRY_OVERRIDE_SPEC, g, f64 and remark)
+                 for g in geo]
+        pcall = [argpack.packed_call(K.post_override_packed, K.post_override,
+                                     K.POST_OVERRIDE_SPEC, a, f64) for a in post]
+        return (geo[0], geo[1], pcall[0], pcall[1], gcall[0], gcall[1])
 
     def _zou_he(self, unodes, res):
         c = int(unodes[K.ERR_ZOU_HE - res])
@@ -317,7 +330,8 @@ class Ib(CouplingBase):
             return
         if self.override:
             # it also counts the step and its history row
-            if K.post_override(*self._post):
+            fn, args, _ = self._post
+            if fn(*args):
                 self.grow_history()
         else:
             self.publish(sim, self._F, self._T)

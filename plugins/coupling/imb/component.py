@@ -30,7 +30,7 @@ from lbdem.plugins.solid_fraction.sector_triangle.component import SectorTriangl
 _EMPTY_F = np.empty(0, np.float64)
 _EMPTY_2D = np.empty((0, 0), np.float64)
 
-from ..common import CouplingBase, CouplingError
+from ..common import CouplingBase, CouplingError, count_entry
 from . import kernels as K
 from .config import ImbConfig
 
@@ -44,16 +44,6 @@ def default_strategy(sim, name="sector_triangle"):
         sf = cls(cls.Config())
         sf.setup(sim)
     return sf
-
-
-def _count_entry(i: int, doc: str) -> property:
-    """An int attribute stored in ``self._counts[i]`` (written by the kernels)."""
-    def get(self) -> int:
-        return int(self._counts[i])
-
-    def put(self, v: int) -> None:
-        self._counts[i] = v
-    return property(get, put, doc=doc)
 
 
 class Imb(CouplingBase):
@@ -240,10 +230,10 @@ class Imb(CouplingBase):
 
     # the sizes of the step's lists live in ``_counts`` (the one-call kernel writes
     # them there: no Python per step for them)
-    nu = _count_entry(3, "coupled cells in the lists (ring cells with deep spans)")
-    nspans = _count_entry(0, "deep interior row spans")
-    ndeep = _count_entry(1, "deep interior cells in the spans")
-    _m = _count_entry(2, "solid-fraction list entries")
+    nu = count_entry(3, "coupled cells in the lists (ring cells with deep spans)")
+    nspans = count_entry(0, "deep interior row spans")
+    ndeep = count_entry(1, "deep interior cells in the spans")
+    _m = count_entry(2, "solid-fraction list entries")
 
     def _skip_deep(self) -> None:
         """The deep interior's result is f^eq(rho, u_s) whatever the fluid computes

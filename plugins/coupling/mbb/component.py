@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..common import CouplingBase, CouplingError
+from lbdem import argpack
+
+from ..common import CouplingBase, CouplingError, count_entry
 from . import kernels as K
 from .config import MbbConfig
 
@@ -37,7 +39,12 @@ class Mbb(CouplingBase):
         ncell = self.nx * self.ny
         self.own = [np.zeros(ncell, np.int32), np.zeros(ncell, np.int32)]
         self.mark = np.full(ncell, -1, np.int32)
-        self.nsolid = [0, 0]
+        #: (solid nodes of geometry 0, of geometry 1, nodes listed, current solid
+        #: nodes listed, links): written by the kernels (see K.geometry_step)
+        self._counts = np.zeros(5, np.int64)
+        self.nsolid = self._counts[0:2]
+        #: the per-step calls, prebuilt for each (parity, previous geometry)
+        self._calls = None
         self.a = 0                       # index of the previous geometry
         self.nodes_cap = 0
         self.links = 0
@@ -48,7 +55,11 @@ class Mbb(CouplingBase):
             self.rim = [np.empty(cap, np.int8), np.empty(cap, np.int8)]
             self._lpa = np.empty((6, self.n))     # the lattice state of the step
             self._mark(0, lp)
-        self.nn = 0
+
+    # the sizes of the step's lists live in ``_counts`` (written by the kernels)
+    nn = count_entry(2, "nodes listed this step (solid, covered, refilled)")
+    ncur = count_entry(3, "current solid nodes listed (the first of the nodes)")
+    links = count_entry(4, "links closed in the last step")
 
     def _mark(self, b, lp):
         own, cells = self.own[b], self.solid[b]
@@ -79,42 +90,67 @@ class Mbb(CouplingBase):
         # room for every node a step can list: the solid nodes of both geometries
         # (the current ones bounded by the boxes of the particles, as in setup)
         self._alloc(self.nsolid[a] + self.solid[b].size + 16)
-        st = self.st
-        pa, u = self.p, self.units
-        # the force arrays are the published ones (zeroed by geometry_step, complete
-        # after post_step: nothing reads them in between)
-        F = self.force
-        T = self.torque
-        nsb, self.nn, self.ncur, res = K.geometry_step(
-            self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
-            st.corr, st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y, pa.vx, pa.vy,
-            pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, not self.static,
-            self.own[a], self.solid[a], self.nsolid[a], self.own[b], self.solid[b],
-            self.rim[b], self.nsolid[b], self.nodes, self.ntype, self.refill, self.buf,
-            self.wr, self.corr, F, T)
-        self.nsolid[b] = nsb
+        self.history_row()              # grown here when full: post_step writes the row
+        geo, self._post = self._calls_for(p, a)
+        fn, args, _ = geo
+        res = fn(*args)
         if res <= K.ERR_ZOU_HE:
             c = int(self.nodes[K.ERR_ZOU_HE - res])
             raise CouplingError(
                 f"a particle reaches cell (i={c % self.nx}, j={c // self.nx}), a Zou-He node of "
                 "an open face: the mbb coupling cannot override it; keep particles at least "
                 "two cells away from velocity/pressure faces")
-        # the post call's arguments, prepared here: after the fluid sweep every Python
-        # object is out of the cache (a few microseconds of attribute lookups)
-        self.history_row()              # grown here when full: post_step writes the row
-        self._post = (
-            self.fluid.f.reshape(-1), p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr,
-            st.corr, self.periodic[0], self.periodic[1], self.nodes, self.ntype, self.nn,
-            self.ncur, self.buf, self.wr, self.corr, self.own[b], self._lpa, self.fluid.par,
-            st.relax, st.forcing, self.interp, self.galilean, F, T, *self.si_factors(),
-            pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
+
+    def _calls_for(self, p, a):
+        """``(geometry call, post call)`` for parity ``p`` and previous geometry
+        ``a``, each ``(function, arguments, pack)`` (lbdem.argpack: one table per
+        call; the plain kernels under NUMBA_DISABLE_JIT or a float32 fluid),
+        built once and rebuilt when a buffer, the history or the fluid's
+        parameters are replaced. The force arrays are the published ones (zeroed
+        by geometry_step, complete after post_step: nothing reads them in between).
+        Prepared in the geometry phase: after the fluid sweep every Python object
+        is out of the cache."""
+        c = self._calls
+        fl = self.fluid
+        if (c is None or c[0] is not self.nodes or c[1] is not self._hist_arg
+                or c[2] is not fl.par):
+            c = self._calls = (self.nodes, self._hist_arg, fl.par, {})
+        calls = c[3].get((p, a))
+        if calls is None:
+            calls = c[3][(p, a)] = self._build_calls(p, a)
+        return calls
+
+    def _build_calls(self, p, a):
+        b = a if self.static else 1 - a
+        st = self.st
+        pa, u = self.p, self.units
+        flat = self.fluid.f.reshape(-1)
+        f64 = flat.dtype == np.float64
+        F = self.force
+        T = self.torque
+        geo = (flat, p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr, st.corr,
+               st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y, pa.vx, pa.vy,
+               pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, not self.static,
+               self.own[a], self.solid[a], self.own[b], self.solid[b], self.rim[b],
+               self._counts, a, b, self.nodes, self.ntype, self.refill, self.buf, self.wr,
+               self.corr, F, T)
+        post = (flat, p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr, st.corr,
+                self.periodic[0], self.periodic[1], self.nodes, self.ntype, self._counts,
+                self.buf, self.wr, self.corr, self.own[b], self._lpa, self.fluid.par,
+                st.relax, st.forcing, self.interp, self.galilean, F, T, *self.si_factors(),
+                pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
+        return (argpack.packed_call(K.geometry_step_packed, K.geometry_step,
+                                    K.GEOMETRY_STEP_SPEC, geo, f64),
+                argpack.packed_call(K.post_step_packed, K.post_step, K.POST_STEP_SPEC, post,
+                                    f64))
 
     def run_post_fluid(self, sim) -> None:
         self.check_parity()
         if not self.n:
             return
         # it also counts the step and its history row (room made in the geometry phase)
-        self.links = K.post_step(*self._post)
+        fn, args, _ = self._post
+        fn(*args)
         self.a = self.b
         self.move_prescribed(sim)
 

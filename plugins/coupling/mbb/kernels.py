@@ -74,6 +74,7 @@ import math
 import numpy as np
 from numba import njit
 
+from lbdem import argpack as _ap
 from lbdem.plugins.fluid.lbm_d2q9.kernels import _collide
 from lbdem.plugins.fluid.lbm_d2q9.slots import slot_of
 from lbdem.state.lattice import CX, CY, OPPOSITE, W
@@ -476,24 +477,33 @@ def close_links(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, 
 @njit(cache=True)
 def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px, py,
                   x, y, vx, vy, omega, radius, inv_dx, k, dt, lp, remark, own_a, solid_a,
-                  n_a, own_b, solid_b, rim_b, n_b, nodes, ntype, refill, buf, wr, corr, F, T):
+                  own_b, solid_b, rim_b, counts, a, b, nodes, ntype, refill, buf, wr, corr, F,
+                  T):
     """The geometry phase in one call: the lattice state ``lp[0:6] = (x, y) / dx,
     (vx, vy) dt / dx, omega dt, radius / dx`` (``CouplingBase.lattice_particles``),
     with ``remark`` the solid nodes of geometry b marked anew (:func:`clear_own`
-    of its previous ``n_b`` nodes, :func:`mark_solid`), :func:`collect_nodes`
+    of its previous nodes, :func:`mark_solid`), :func:`collect_nodes`
     against geometry a, ``F, T`` zeroed, :func:`gather_nodes`.
 
-    Returns (solid nodes of b, nodes listed, current solid nodes listed, the
-    gather's code)."""
+    ``counts`` = (solid nodes of geometry 0, of geometry 1, nodes listed, current
+    solid nodes listed, links): the solid nodes of a and b are read from
+    ``counts[a]``, ``counts[b]``; b's, the nodes listed and the current solid
+    nodes listed are written (the counts travel in an array, so that the calls'
+    arguments stay the same from step to step). Returns the gather's code."""
     lattice_into(x, y, vx, vy, omega, radius, inv_dx, k, dt, lp)
     X = lp[0]
     Y = lp[1]
     R = lp[5]
+    n_a = counts[a]
+    n_b = counts[b]
     if remark:
         clear_own(solid_b, n_b, own_b)
         n_b = mark_solid(X, Y, R, nx, ny, px, py, own_b, solid_b, rim_b)
+        counts[b] = n_b
     nn, ncur = collect_nodes(own_a, solid_a, n_a, own_b, solid_b, rim_b, n_b, nodes, ntype,
                              nx, ny, px, py, kind)
+    counts[2] = nn
+    counts[3] = ncur
     for i in range(T.shape[0]):
         F[i, 0] = 0.0
         F[i, 1] = 0.0
@@ -501,17 +511,20 @@ def geometry_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_typ
     res = gather_nodes(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, zh_type, px, py,
                        nodes, ntype, nn, own_a, own_b, X, Y, lp[2], lp[3], lp[4], refill, buf,
                        wr, corr, F, T)
-    return n_b, nn, ncur, res
+    return res
 
 
 @njit(cache=True)
 def post_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, nodes, ntype,
-              nn, ncur, buf, wr, corr, own_b, lp, par, relax, forcing, interp, galilean, F, T,
+              counts, buf, wr, corr, own_b, lp, par, relax, forcing, interp, galilean, F, T,
               fsi, tsi, hfx, hfy, htorque, hist, hk):
     """The post phase in one call: :func:`post_nodes`, :func:`close_links`, and
     the forces in SI with the history row ``hist[hk[0]]``, counted
-    (``common.publish_si_at``; the caller makes room before). Returns the number
-    of links."""
+    (``common.publish_si_at``; the caller makes room before). The nodes listed
+    and the current solid nodes listed from ``counts[2]``, ``counts[3]`` (see
+    :func:`geometry_step`); the number of links into ``counts[4]``."""
+    nn = counts[2]
+    ncur = counts[3]
     X = lp[0]
     Y = lp[1]
     U = lp[2]
@@ -522,5 +535,65 @@ def post_step(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, no
                relax, forcing)
     nl = close_links(fl, parity, nx, ny, nya, nxa, kind, rd_t, wr_t, corr_t, px, py, own_b,
                      nodes, ncur, X, Y, U, V, Wv, R, interp, galilean, F, T)
+    counts[4] = nl
     publish_si_at(F, T, fsi, tsi, hfx, hfy, htorque, hist, hk)
-    return nl
+
+
+# ---------------------------------------------------------------------------------------
+# the per-step calls from one table (lbdem.argpack): one array unboxed per call
+# ---------------------------------------------------------------------------------------
+#: the arguments of :func:`geometry_step`, as :class:`lbdem.argpack.ArgPack` codes
+GEOMETRY_STEP_SPEC = (
+    "f8[:]", "i8", "i8", "i8", "i8", "i8", "i8[:,:]", "i8[:,:,:]", "i8[:,:,:]", "f8[:,:]",
+    "i8[:]", "b1", "b1", "f8[:]", "f8[:]", "f8[:]", "f8[:]", "f8[:]", "f8[:]", "f8", "f8", "f8",
+    "f8[:,:]", "b1", "i4[:]", "i8[:]", "i4[:]", "i8[:]", "i1[:]", "i8[:]", "i8", "i8", "i8[:]",
+    "i1[:]", "i8", "f8[:,:]", "i8[:,:]", "f8[:,:]", "f8[:,:]", "f8[:]")
+
+
+@njit(cache=True)
+def geometry_step_packed(t):
+    """:func:`geometry_step` with its arguments from the table ``t`` (the order
+    of GEOMETRY_STEP_SPEC; see lbdem.argpack)."""
+    f8 = np.float64
+    i8 = np.int64
+    i4 = np.int32
+    return geometry_step(
+        _ap.array1(t, 0, f8), _ap.integer(t, 1), _ap.integer(t, 2), _ap.integer(t, 3),
+        _ap.integer(t, 4), _ap.integer(t, 5), _ap.array2(t, 6, i8), _ap.array3(t, 7, i8),
+        _ap.array3(t, 8, i8), _ap.array2(t, 9, f8), _ap.array1(t, 10, i8), _ap.flag(t, 11),
+        _ap.flag(t, 12), _ap.array1(t, 13, f8), _ap.array1(t, 14, f8), _ap.array1(t, 15, f8),
+        _ap.array1(t, 16, f8), _ap.array1(t, 17, f8), _ap.array1(t, 18, f8), _ap.real(t, 19),
+        _ap.real(t, 20), _ap.real(t, 21), _ap.array2(t, 22, f8), _ap.flag(t, 23),
+        _ap.array1(t, 24, i4), _ap.array1(t, 25, i8), _ap.array1(t, 26, i4),
+        _ap.array1(t, 27, i8), _ap.array1(t, 28, np.int8), _ap.array1(t, 29, i8),
+        _ap.integer(t, 30), _ap.integer(t, 31), _ap.array1(t, 32, i8),
+        _ap.array1(t, 33, np.int8), _ap.integer(t, 34), _ap.array2(t, 35, f8),
+        _ap.array2(t, 36, i8), _ap.array2(t, 37, f8), _ap.array2(t, 38, f8),
+        _ap.array1(t, 39, f8))
+
+
+#: the arguments of :func:`post_step`, as :class:`lbdem.argpack.ArgPack` codes
+POST_STEP_SPEC = (
+    "f8[:]", "i8", "i8", "i8", "i8", "i8", "i8[:,:]", "i8[:,:,:]", "i8[:,:,:]", "f8[:,:]", "b1",
+    "b1", "i8[:]", "i1[:]", "i8[:]", "f8[:,:]", "i8[:,:]", "f8[:,:]", "i4[:]", "f8[:,:]",
+    "f8*16", "i8", "i8", "i8", "b1", "f8[:,:]", "f8[:]", "f8", "f8", "f8[:]", "f8[:]", "f8[:]",
+    "f8[:,:]", "i8[:]")
+
+
+@njit(cache=True)
+def post_step_packed(t):
+    """:func:`post_step` with its arguments from the table ``t`` (the order of
+    POST_STEP_SPEC; see lbdem.argpack)."""
+    f8 = np.float64
+    i8 = np.int64
+    return post_step(
+        _ap.array1(t, 0, f8), _ap.integer(t, 1), _ap.integer(t, 2), _ap.integer(t, 3),
+        _ap.integer(t, 4), _ap.integer(t, 5), _ap.array2(t, 6, i8), _ap.array3(t, 7, i8),
+        _ap.array3(t, 8, i8), _ap.array2(t, 9, f8), _ap.flag(t, 10), _ap.flag(t, 11),
+        _ap.array1(t, 12, i8), _ap.array1(t, 13, np.int8), _ap.array1(t, 14, i8),
+        _ap.array2(t, 15, f8), _ap.array2(t, 16, i8), _ap.array2(t, 17, f8),
+        _ap.array1(t, 18, np.int32), _ap.array2(t, 19, f8), _ap.tuple16(t, 20),
+        _ap.integer(t, 21), _ap.integer(t, 22), _ap.integer(t, 23), _ap.flag(t, 24),
+        _ap.array2(t, 25, f8), _ap.array1(t, 26, f8), _ap.real(t, 27), _ap.real(t, 28),
+        _ap.array1(t, 29, f8), _ap.array1(t, 30, f8), _ap.array1(t, 31, f8),
+        _ap.array2(t, 32, f8), _ap.array1(t, 33, i8))
