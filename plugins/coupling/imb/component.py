@@ -289,7 +289,8 @@ class Imb(CouplingBase):
         """``self._one_call``: lattice state, lists, spans, slots and gather in
         one kernel call (K.geometry_step); boxes that are not disjoint go
         through :meth:`update_geometry`."""
-        nu = K.geometry_step(*self._fast_current()[parity])
+        fn, args, _ = self._fast_current()[6 + parity]     # the packed call, as per step
+        nu = fn(*args)
         cnt = self._counts
         if nu == K.GEO_GROW:
             need = int(cnt[2])
