@@ -95,8 +95,12 @@ class Imb(CouplingBase):
         self._threaded = numba.get_num_threads() > 1
         self._FT = None
         #: the whole geometry phase in one kernel call (geometry_step): the fused
-        #: path on one thread with the built-in sector_triangle strategy
-        self._one_call = bool(self._fusable and self.use_spans and not self._threaded
+        #: path with the built-in sector_triangle strategy, serial; with threads
+        #: only for fewer than K.ONE_CALL_MAX_CELLS covered cells, where it is
+        #: faster than the threaded kernels (docs/performance.md, seventh round)
+        cells = float(np.sum(np.pi * (self.p.radius / self.units.dx + 1.0) ** 2)) if self.n else 0.0
+        self._one_call = bool(self._fusable and self.use_spans
+                              and (not self._threaded or cells < K.ONE_CALL_MAX_CELLS)
                               and type(self.sf)._kernel is SectorTriangle._kernel)
         self._skip = self.fluid.skip_next_step
 

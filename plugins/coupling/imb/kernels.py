@@ -772,6 +772,12 @@ def post_one_call(fl, buf, wr, corr_t, rows_i, rows_f, rows_b, counts, nx, ny, p
 
 #: below this many coupled cells the post-pass runs on one thread
 PARALLEL_MIN_CELLS = 1024
+#: below this many covered cells (estimated at set-up, pi (R + 1)^2 per particle)
+#: moving disks take the serial one-call path (geometry_step, post_one_call)
+#: also with several threads: on two threads at the DKT size (2648 cells) its
+#: phases took 0.142 ms against 0.225 ms for the threaded kernels, at 10648
+#: cells 0.57 against 0.51 ms (docs/performance.md, seventh round)
+ONE_CALL_MAX_CELLS = 8192
 
 
 @njit(cache=True, nogil=True)

@@ -30,6 +30,8 @@ def _threads(monkeypatch, n):
         return n
     monkeypatch.setattr(lbdem.Simulation, "_set_threads", set_threads)
     monkeypatch.setattr(K, "PARALLEL_MIN_CELLS", 0)
+    # the threaded kernels, not the serial one-call path small scenes take
+    monkeypatch.setattr(K, "ONE_CALL_MAX_CELLS", 0)
 
 
 #: the first disk crosses the periodic x border: no spans (the per-cell path)
@@ -257,3 +259,28 @@ def test_packed_calls_match_the_kernels_and_the_direct_calls(monkeypatch):
                     c._history[:c._nhist].copy()))
     for a, b in zip(*out):
         assert np.array_equal(a, b)
+
+
+def test_one_call_path_with_threads_for_few_cells(monkeypatch):
+    """With two threads, moving disks covering fewer than ONE_CALL_MAX_CELLS
+    cells take the serial one-call path (faster there than the threaded
+    kernels), with the figures of the one-thread run to the bit; more cells
+    take the threaded kernels."""
+    n = min(2, numba.config.NUMBA_NUM_THREADS)
+
+    def set_threads(self, threads):
+        numba.set_num_threads(n)
+        return n
+    monkeypatch.setattr(lbdem.Simulation, "_set_threads", set_threads)
+    sim, _ = _compare(steps=3, walls=True, parts=PARTS)
+    c = coupling_of(sim)
+    assert c._one_call and c._threaded == (n > 1)
+    out = natural(sim).copy()
+    if n > 1:
+        monkeypatch.setattr(K, "ONE_CALL_MAX_CELLS", 100)      # the two disks: ~200 cells
+        sim2, _ = _compare(steps=3, walls=True, parts=PARTS)
+        assert not coupling_of(sim2)._one_call
+    monkeypatch.setattr(lbdem.Simulation, "_set_threads", lambda self, t: numba.set_num_threads(1) or 1)
+    sim1, _ = _compare(steps=3, walls=True, parts=PARTS)
+    assert coupling_of(sim1)._one_call and not coupling_of(sim1)._threaded
+    assert np.array_equal(out, natural(sim1))
