@@ -106,7 +106,23 @@ class ArgPack:
         self.spec = spec
         self.args = args
         self.table = table
+        self._reals = reals
         self._keep = tuple(keep)
+
+    def set(self, k, value) -> None:
+        """Replace scalar argument ``k`` (a count that changes from call to call),
+        checked against its spec code as the constructor checks it."""
+        code = self.spec[k]
+        s = SLOTS * k
+        is_bool = isinstance(value, (bool, np.bool_))
+        if code == "i8" and isinstance(value, (int, np.integer)) and not is_bool:
+            self.table[s] = value
+        elif code == "b1" and is_bool:
+            self.table[s] = 1 if value else 0
+        elif code == "f8" and isinstance(value, (float, np.floating)):
+            self._reals[s] = value
+        else:
+            raise TypeError(f"ArgPack.set: argument {k} ({code}): got {type(value).__name__}")
 
     @staticmethod
     def _check_array(k, code, a, dtype, ndim):

@@ -112,3 +112,17 @@ def test_packed_call_without_jit(monkeypatch):
     monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
     fn, a, keep = ap.packed_call(_trampoline, _kernel, SPEC, args)
     assert fn is _kernel and a == args and keep is None
+
+
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="trampolines need compiled code")
+def test_set_replaces_a_scalar():
+    pack = ap.ArgPack(SPEC, _args())
+    pack.set(4, 1.5)
+    pack.set(5, 42)
+    pack.set(6, False)
+    got = _trampoline(pack.table)
+    want = _kernel(*(_args()[:4] + (1.5, 42, False, _args()[7])))
+    assert got == want
+    for k, bad in ((4, 1), (5, 2.0), (5, True), (6, 0), (0, 1.0)):
+        with pytest.raises(TypeError, match=f"argument {k} "):
+            pack.set(k, bad)

@@ -210,14 +210,18 @@ class Ib(CouplingBase):
         f = self._fast
         if f is None:
             f = self._fast = self._fast_args()
-        args = f[p]
-        if not args[21]:                  # remark: a fixed marker set is kept
-            args = args[:21] + (not self._nm,) + args[22:27] + (self._nm,) + args[28:30] + (
-                self._nu,) + args[31:]
-            nm, nu, res = K.geometry_override(*args)
-        else:
-            fn, a, _ = f[4 + p]
-            nm, nu, res = fn(*a)
+        fn, a, pack = f[4 + p]
+        if not f[p][21]:
+            # remark false: a fixed marker set is kept, made at the first call
+            # (remark there) and passed on with its counts
+            if pack is None:
+                a = f[p][:21] + (not self._nm,) + f[p][22:27] + (self._nm,) + f[p][28:30] + (
+                    self._nu,) + f[p][31:]
+            else:
+                pack.set(21, not self._nm)
+                pack.set(27, self._nm)
+                pack.set(30, self._nu)
+        nm, nu, res = fn(*a)
         if res == 1:                      # more markers than the arrays hold: grow, redo
             self._buffers(-nm)
             return self._geometry_override(p)
@@ -256,12 +260,10 @@ class Ib(CouplingBase):
                  pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
                 for q in (0, 1)]
         # the per-step calls through one table each (lbdem.argpack; the plain kernels
-        # under NUMBA_DISABLE_JIT or a float32 fluid): (function, arguments, pack);
-        # the geometry's only where its arguments stay the same (remark)
+        # under NUMBA_DISABLE_JIT or a float32 fluid): (function, arguments, pack)
         f64 = fl.dtype == np.float64
         gcall = [argpack.packed_call(K.geometry_override_packed, K.geometry_override,
-                                     K.GEOMETRY_OVERRIDE_SPEC, g, f64 and remark)
-                 for g in geo]
+                                     K.GEOMETRY_OVERRIDE_SPEC, g, f64) for g in geo]
         pcall = [argpack.packed_call(K.post_override_packed, K.post_override,
                                      K.POST_OVERRIDE_SPEC, a, f64) for a in post]
         return (geo[0], geo[1], pcall[0], pcall[1], gcall[0], gcall[1])

@@ -221,13 +221,15 @@ PACKED = {"mbb": ("geometry_step", "post_step"), "ib": ("geometry_override", "po
 
 @pytest.mark.skipif(__import__("numba").config.DISABLE_JIT,
                     reason="trampolines need compiled code")
+@pytest.mark.parametrize("motion", ["prescribed", "fixed"])
 @pytest.mark.parametrize("model", sorted(PACKED))
-def test_packed_calls_match_the_direct_calls(model, monkeypatch):
+def test_packed_calls_match_the_direct_calls(model, motion, monkeypatch):
     """mbb's and ib's per-step kernels through lbdem.argpack tables (imb's:
     test_cpl_imb_fused.py): one spec code per kernel parameter, the trampolines
-    are what runs, and two moving disks (one crossing the periodic border,
-    walls in y) get the populations, forces and force history of the direct
-    calls, to the bit."""
+    are what runs, and two disks (one across the periodic border, walls in y;
+    moving, or fixed: ib's kept marker set, its counts set in the table each
+    step; mbb's one geometry) get the populations, forces and force history of
+    the direct calls, to the bit."""
     import inspect
     from lbdem import argpack
     from lbdem.plugins.coupling.ib import kernels as IK
@@ -243,14 +245,17 @@ def test_packed_calls_match_the_direct_calls(model, monkeypatch):
     for packed in (True, False):
         monkeypatch.setattr(argpack, "enabled", lambda packed=packed: packed)
         sc = scene(40, 24, force=(1e-5, -2e-6), boundaries={"x": "periodic", "y": "wall"},
-                   particles=[disk(1.5, 9.1, 4.2, "prescribed", v=(0.02, 0.004), omega=0.003),
-                              disk(22.0, 14.0, 3.6, "prescribed", v=(-0.01, -0.006))],
+                   particles=[disk(1.5, 9.1, 4.2, motion, v=(0.02, 0.004),
+                                   omega=0.003 if motion == "prescribed" else 0.0),
+                              disk(22.0, 14.0, 3.6, motion, v=(-0.01, -0.006))],
                    coupling={"type": model})
         sim = lbdem.Simulation(sc)
         sim.run(60)
         c = coupling_of(sim)
         calls = (c._calls[3][(sim.fluid.parity, c.a)] if model == "mbb"
                  else (c._fast[4 + sim.fluid.parity], c._fast[2 + sim.fluid.parity]))
+        if model == "ib":
+            assert c._fast[0][21] == (motion == "prescribed")     # remark
         names = tuple(call[0].py_func.__name__ for call in calls)
         assert names == ((geo + "_packed", post + "_packed") if packed else (geo, post))
         out.append((natural(sim).copy(), c.force.copy(), c.torque.copy(), c.force_history()))
