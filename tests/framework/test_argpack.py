@@ -38,7 +38,7 @@ def _args():
             np.ones(6, np.int8), 0.25, -9, True, tuple(float(i) for i in range(16)))
 
 
-@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="trampolines need compiled code")
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="trampolines need compiled code; under NUMBA_DISABLE_JIT the kernels are called directly, which the other tests run")
 def test_trampoline_sees_and_writes_the_callers_arrays():
     direct = _args()
     packed = _args()
@@ -114,7 +114,7 @@ def test_packed_call_without_jit(monkeypatch):
     assert fn is _kernel and a == args and keep is None
 
 
-@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="trampolines need compiled code")
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="trampolines need compiled code; under NUMBA_DISABLE_JIT the kernels are called directly, which the other tests run")
 def test_set_replaces_a_scalar():
     pack = ap.ArgPack(SPEC, _args())
     pack.set(4, 1.5)

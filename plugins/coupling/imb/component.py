@@ -276,9 +276,8 @@ class Imb(CouplingBase):
                   self.force, self.torque, q, st.nya, st.nxa, self.spans, fsi, tsi, pa.hfx,
                   pa.hfy, pa.htorque, self._hist_arg, self._hk)
                  for q in (0, 1)]
-        # the per-step calls through one table each (lbdem.argpack; the plain
-        # kernels under NUMBA_DISABLE_JIT): (function, arguments, pack)
-        # (the trampolines are compiled for float64 populations)
+        # the per-step calls through one table each (lbdem.argpack; the plain kernels
+        # under NUMBA_DISABLE_JIT or a float32 fluid): (function, arguments, pack)
         f64 = flat.dtype == np.float64
         gcall = [argpack.packed_call(K.geometry_step_packed, K.geometry_step,
                                      K.GEOMETRY_STEP_SPEC, g, f64) for g in geo]

@@ -2,6 +2,7 @@
 forces in SI, summary entries, and the combinations ``lbdem check`` refuses."""
 import json
 
+import numba
 import numpy as np
 import pytest
 import yaml
@@ -219,8 +220,9 @@ def test_force_history_through_its_growth(model):
 PACKED = {"mbb": ("geometry_step", "post_step"), "ib": ("geometry_override", "post_override")}
 
 
-@pytest.mark.skipif(__import__("numba").config.DISABLE_JIT,
-                    reason="trampolines need compiled code")
+@pytest.mark.skipif(numba.config.DISABLE_JIT,
+                    reason="trampolines need compiled code; under NUMBA_DISABLE_JIT the "
+                    "kernels are called directly, which the other tests run")
 @pytest.mark.parametrize("motion", ["prescribed", "fixed"])
 @pytest.mark.parametrize("model", sorted(PACKED))
 def test_packed_calls_match_the_direct_calls(model, motion, monkeypatch):

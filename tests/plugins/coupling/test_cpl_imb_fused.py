@@ -233,7 +233,7 @@ def test_ring_lists_match_the_full_lists_path():
     assert checked["spans"] >= 5 and checked["fallback"] >= 5
 
 
-@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="trampolines need compiled code")
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="trampolines need compiled code; under NUMBA_DISABLE_JIT the kernels are called directly, which the other tests run")
 def test_packed_calls_match_the_kernels_and_the_direct_calls(monkeypatch):
     """The one-call path's two kernels through lbdem.argpack tables: each spec
     has one code per kernel parameter, the trampolines are what runs, and the
