@@ -23,6 +23,7 @@ import numba
 import numpy as np
 
 from lbdem import argpack
+from lbdem import cotask as CT
 from lbdem.plugins.fluid.lbm_d2q9 import slots as S
 from lbdem.plugins.solid_fraction.common import SolidFractionStrategy
 from lbdem.plugins.solid_fraction.sector_triangle.component import SectorTriangle
@@ -103,6 +104,12 @@ class Imb(CouplingBase):
                               and (not self._threaded or cells < K.ONE_CALL_MAX_CELLS)
                               and type(self.sf)._kernel is SectorTriangle._kernel)
         self._skip = self.fluid.skip_next_step
+        #: the one-call path's two calls made by the fluid kernel on its last
+        #: thread, beside the sweep of the other rows (lbdem.cotask; with two
+        #: threads or more): the control array, None when not co-scheduled
+        co = getattr(self.fluid, "can_co_schedule", None)
+        self._ctl = (CT.control(numba.get_num_threads())
+                     if self._one_call and self._threaded and co is not None and co() else None)
 
     def _alloc(self, m):
         if m <= self.cap:
@@ -286,7 +293,18 @@ class Imb(CouplingBase):
             fn, args, pack = argpack.packed_call(K.post_one_call_packed, K.post_one_call,
                                                  K.POST_ONE_CALL_SPEC, pargs[q], f64)
             post.append((fn, args, None, pack))
-        return (geo[0], geo[1], post[0], post[1], fl.par, fl.skip_version, gcall[0], gcall[1])
+        task = None
+        if self._ctl is not None and f64:
+            # the same two packed calls as C functions, and the rows they touch
+            rows = argpack.ArgPack(K.TASK_ROWS_SPEC, (pa.y, pa.radius, 1.0 / u.dx, self.ny,
+                                                      self.periodic[1], self._ctl, CT.LO, CT.HI))
+            arr = CT.task_array(
+                (CT.task_address(K.rows_task), rows.table),
+                (CT.task_address(K.geometry_task), gcall[0][2].table, gcall[1][2].table),
+                (CT.task_address(K.post_task), post[0][3].table, post[1][3].table))
+            task = (arr, rows)
+        return (geo[0], geo[1], post[0], post[1], fl.par, fl.skip_version, gcall[0], gcall[1],
+                task)
 
     def _geometry_step(self, pa, parity) -> None:
         """``self._one_call``: lattice state, lists, spans, slots and gather in
@@ -406,6 +424,21 @@ class Imb(CouplingBase):
         self._parity = p = self.fluid.parity
         if not self.n:
             return
+        if self._ctl is not None:
+            f = self._fast_current()
+            if f[8] is not None:
+                # the geometry and post calls on the fluid step's last thread; the
+                # usual path (below) when the fluid finds it cannot (lbdem.cotask)
+                self.fluid.co_schedule(f[8][0], self._ctl, self._geometry_fallback)
+                return
+        self._geometry(p)
+
+    def _geometry_fallback(self) -> None:
+        """The usual geometry call, for a step the fluid could not co-schedule."""
+        self._geometry(self._parity)
+
+    def _geometry(self, p) -> None:
+        """The geometry phase for parity ``p`` (the usual path)."""
         if self._one_call:
             f = self._fast_current()
             fn, args, _ = f[6 + p]
@@ -494,6 +527,14 @@ class Imb(CouplingBase):
         if not self.n:
             return
         if self._fusable:
+            ctl = self._ctl
+            if ctl is not None and ctl[CT.RAN]:
+                # made by the fluid kernel beside its sweep (lbdem.cotask)
+                ctl[CT.RAN] = 0
+                if ctl[CT.POST]:
+                    self.grow_history()
+                self.move_prescribed(sim)
+                return
             # the mixed collision, the forces and their SI values in one call
             post, args, FT, _ = self._postcall
             if FT is None:
