@@ -57,11 +57,12 @@ FIRST, BLOCK = 4, 5
 PRE, POST, RAN = 6, 7, 8
 #: 1 when the cells ``pre`` left out lie outside the block (an internal error)
 ERROR = 9
-#: steps made co-scheduled, refused by ``rows``, and whose ``pre`` failed
-#: (counters, for the report and the tests)
-DONE, REFUSED, FAILED = 10, 11, 12
+#: steps made co-scheduled, refused by ``rows``, whose ``pre`` failed, and
+#: offered while the fluid waits after a refusal or failure (counters, for the
+#: report and the tests)
+DONE, REFUSED, FAILED, WAITED = 10, 11, 12, 13
 #: cycles of each work item in the last step: CYCLES + item
-CYCLES = 13
+CYCLES = 14
 
 #: slots of the task array
 TASK_SLOTS = 8

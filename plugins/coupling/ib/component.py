@@ -26,9 +26,11 @@ import warnings
 import numpy as np
 
 from lbdem import argpack
+from lbdem import cotask as CT
 from lbdem.state.particles import FREE
 
-from ..common import _NO_ROW, CouplingBase, CouplingError, scene_error
+from ..common import (_NO_ROW, CouplingBase, CouplingError, co_schedule_control, co_task,
+                     scene_error)
 from . import kernels as K
 from .config import IbConfig
 
@@ -115,6 +117,10 @@ class Ib(CouplingBase):
             mdf = self._mdf_light(rho_f)
             if mdf is not None:
                 warnings.warn(mdf, stacklevel=2)
+        #: spreading: override's two per-step calls made by the fluid kernel on its
+        #: last thread, beside the sweep of the other rows (lbdem.cotask; with two
+        #: threads or more): the control array, None when not co-scheduled
+        self._ctl = co_schedule_control(self.fluid) if self.n and self.override else None
 
     @property
     def noslip_error(self) -> float:
@@ -207,6 +213,20 @@ class Ib(CouplingBase):
         fluid step, from the fluid's result (:meth:`run_post_fluid`). The
         arguments of both kernel calls are built once per parity (``_fast``) and
         stay valid until a buffer is replaced."""
+        fn, a = self._prepare_override(p)
+        nm, nu, res = fn(*a)
+        if res == 1:                      # more markers than the arrays hold: grow, redo
+            self._buffers(-nm)
+            return self._geometry_override(p)
+        self._nm = nm
+        self._nu = self.nu = nu
+        if res <= K.ERR_ZOU_HE:
+            self._zou_he(self._un[0], res)
+        self._post = self._fast[2 + p]
+
+    def _prepare_override(self, p):
+        """The geometry call of parity ``p`` ``(function, arguments)``, with a kept
+        (fixed) marker set's counts written in."""
         f = self._fast
         if f is None:
             f = self._fast = self._fast_args()
@@ -221,15 +241,7 @@ class Ib(CouplingBase):
                 pack.set(21, not self._nm)
                 pack.set(27, self._nm)
                 pack.set(30, self._nu)
-        nm, nu, res = fn(*a)
-        if res == 1:                      # more markers than the arrays hold: grow, redo
-            self._buffers(-nm)
-            return self._geometry_override(p)
-        self._nm = nm
-        self._nu = self.nu = nu
-        if res <= K.ERR_ZOU_HE:
-            self._zou_he(self._un[0], res)
-        self._post = f[2 + p]
+        return fn, a
 
     def _fast_args(self):
         """The arguments of geometry_override and post_override for parity 0 and 1
@@ -266,7 +278,13 @@ class Ib(CouplingBase):
                                      K.GEOMETRY_OVERRIDE_SPEC, g, f64) for g in geo]
         pcall = [argpack.packed_call(K.post_override_packed, K.post_override,
                                      K.POST_OVERRIDE_SPEC, a, f64) for a in post]
-        return (geo[0], geo[1], pcall[0], pcall[1], gcall[0], gcall[1])
+        task = None
+        if self._ctl is not None and f64:
+            # the same two packed calls made by the fluid kernel (lbdem.cotask)
+            task = co_task(self, self._ctl, K.TASK_ROW_MARGIN,
+                           (K.geometry_task, gcall[0][2], gcall[1][2]),
+                           (K.post_task, pcall[0][2], pcall[1][2]))
+        return (geo[0], geo[1], pcall[0], pcall[1], gcall[0], gcall[1], task)
 
     def _zou_he(self, unodes, res):
         c = int(unodes[K.ERR_ZOU_HE - res])
@@ -280,6 +298,14 @@ class Ib(CouplingBase):
         if not self.n:
             return
         if self.override:
+            if self._ctl is not None:
+                self._prepare_override(p)
+                task = self._fast[6]
+                if task is not None:
+                    # both calls on the fluid step's last thread; the usual call
+                    # when the fluid finds it cannot (lbdem.cotask)
+                    if self.fluid.co_schedule(task[0], self._ctl, self._geometry_fallback):
+                        return
             self._geometry_override(p)
             return
         # spreading: force_field, the same steps as separate calls
@@ -326,11 +352,24 @@ class Ib(CouplingBase):
         self._uprev_a[1] = V
         self._uprev_a[2] = W
 
+    def _geometry_fallback(self) -> None:
+        """The usual geometry call, for a step the fluid could not co-schedule."""
+        self._geometry_override(self._parity)
+
     def run_post_fluid(self, sim) -> None:
         self.check_parity()
         if not self.n:
             return
-        if self.override:
+        ctl = self._ctl
+        if ctl is not None and ctl[CT.RAN]:
+            # made by the fluid kernel beside its sweep (lbdem.cotask): the counts
+            # its geometry call wrote
+            ctl[CT.RAN] = 0
+            self._nm = int(self._counts[0])
+            self._nu = self.nu = int(self._counts[1])
+            if ctl[CT.POST]:
+                self.grow_history()
+        elif self.override:
             # it also counts the step and its history row
             fn, args, _ = self._post
             if fn(*args):

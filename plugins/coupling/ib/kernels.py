@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -737,3 +738,30 @@ def post_override_packed(t):
         _ap.array1(t, 30, f8), _ap.array1(t, 31, f8), _ap.real(t, 32), _ap.real(t, 33),
         _ap.array1(t, 34, f8), _ap.array1(t, 35, f8), _ap.array1(t, 36, f8),
         _ap.array2(t, 37, f8), _ap.array1(t, 38, i8))
+
+
+# ---------------------------------------------------------------------------
+# the per-step calls of spreading: override as a co-scheduled task (lbdem.cotask):
+# made by the fluid kernel on its last thread, beside the sweep of the other rows
+# ---------------------------------------------------------------------------
+#: rows beyond a disk's rows that its co-scheduled block keeps (common.task_rows):
+#: the support nodes of the markers (retracted into the disk) reach two rows out
+#: with the 4-point kernel; the rest is margin
+TASK_ROW_MARGIN = 4
+
+_GEO_TABLE = _ap.SLOTS * len(GEOMETRY_OVERRIDE_SPEC)
+_POST_TABLE = _ap.SLOTS * len(POST_OVERRIDE_SPEC)
+
+
+def geometry_task(p):
+    """:func:`geometry_override_packed` (a C function for lbdem.cotask): 0 when
+    done (markers and support nodes in ``counts``), -1 when the component must
+    take the step itself (marker arrays to grow, a Zou-He support node)."""
+    nm, nu, res = geometry_override_packed(numba.carray(p, (_GEO_TABLE,)))
+    return 0 if res == 0 else -1
+
+
+def post_task(p):
+    """:func:`post_override_packed`: 1 when the force history is full (a C
+    function for lbdem.cotask)."""
+    return 1 if post_override_packed(numba.carray(p, (_POST_TABLE,))) else 0

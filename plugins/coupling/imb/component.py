@@ -31,7 +31,7 @@ from lbdem.plugins.solid_fraction.sector_triangle.component import SectorTriangl
 _EMPTY_F = np.empty(0, np.float64)
 _EMPTY_2D = np.empty((0, 0), np.float64)
 
-from ..common import CouplingBase, CouplingError, count_entry
+from ..common import CouplingBase, CouplingError, co_schedule_control, co_task, count_entry
 from . import kernels as K
 from .config import ImbConfig
 
@@ -107,9 +107,7 @@ class Imb(CouplingBase):
         #: the one-call path's two calls made by the fluid kernel on its last
         #: thread, beside the sweep of the other rows (lbdem.cotask; with two
         #: threads or more): the control array, None when not co-scheduled
-        co = getattr(self.fluid, "can_co_schedule", None)
-        self._ctl = (CT.control(numba.get_num_threads())
-                     if self._one_call and self._threaded and co is not None and co() else None)
+        self._ctl = co_schedule_control(self.fluid) if self._one_call else None
 
     def _alloc(self, m):
         if m <= self.cap:
@@ -295,14 +293,10 @@ class Imb(CouplingBase):
             post.append((fn, args, None, pack))
         task = None
         if self._ctl is not None and f64:
-            # the same two packed calls as C functions, and the rows they touch
-            rows = argpack.ArgPack(K.TASK_ROWS_SPEC, (pa.y, pa.radius, 1.0 / u.dx, self.ny,
-                                                      self.periodic[1], self._ctl, CT.LO, CT.HI))
-            arr = CT.task_array(
-                (CT.task_address(K.rows_task), rows.table),
-                (CT.task_address(K.geometry_task), gcall[0][2].table, gcall[1][2].table),
-                (CT.task_address(K.post_task), post[0][3].table, post[1][3].table))
-            task = (arr, rows)
+            # the same two packed calls made by the fluid kernel (lbdem.cotask)
+            task = co_task(self, self._ctl, K.TASK_ROW_MARGIN,
+                           (K.geometry_task, gcall[0][2], gcall[1][2]),
+                           (K.post_task, post[0][3], post[1][3]))
         return (geo[0], geo[1], post[0], post[1], fl.par, fl.skip_version, gcall[0], gcall[1],
                 task)
 
@@ -429,8 +423,8 @@ class Imb(CouplingBase):
             if f[8] is not None:
                 # the geometry and post calls on the fluid step's last thread; the
                 # usual path (below) when the fluid finds it cannot (lbdem.cotask)
-                self.fluid.co_schedule(f[8][0], self._ctl, self._geometry_fallback)
-                return
+                if self.fluid.co_schedule(f[8][0], self._ctl, self._geometry_fallback):
+                    return
         self._geometry(p)
 
     def _geometry_fallback(self) -> None:

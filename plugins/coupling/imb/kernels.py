@@ -1640,50 +1640,13 @@ def post_one_call_packed(t):
 # the per-step calls as a co-scheduled task (lbdem.cotask): made by the fluid
 # kernel on its last thread, beside the sweep of the other rows
 # ---------------------------------------------------------------------------
-#: rows beyond a disk's extent that the task's block keeps: the covered cells of
-#: a disk at lattice height Y, radius R are the rows floor(Y - R) .. ceil(Y + R) - 1
-#: (cell centres at y + 1/2); the margin covers the rounding of the lattice
-#: state and leaves the neighbours of the covered cells in the block
+#: rows beyond a disk's rows that its co-scheduled block keeps (common.task_rows):
+#: imb touches only the covered cells' slots (the odd parity's are in the
+#: neighbour rows); the rest covers the rounding of the lattice state
 TASK_ROW_MARGIN = 3
-
-
-@njit(cache=True, nogil=True)
-def task_rows(y, radius, inv_dx, ny, periodic_y, ctl, lo_slot, hi_slot):
-    """The rows ``[lo, hi)`` that hold every cell the step's geometry and post
-    calls touch (the disks' rows, widened by TASK_ROW_MARGIN), into
-    ``ctl[lo_slot], ctl[hi_slot]``. Returns 0, or 1 when a disk's rows wrap
-    round a periodic y border (no single block of rows holds them; NumPy twin
-    ``reference.task_rows_reference``)."""
-    lo = ny
-    hi = 0
-    for i in range(y.shape[0]):
-        yc = y[i] * inv_dx
-        r = radius[i] * inv_dx
-        a = int(math.floor(yc - r)) - TASK_ROW_MARGIN
-        b = int(math.ceil(yc + r)) + TASK_ROW_MARGIN
-        if periodic_y and (a < 0 or b > ny):
-            return 1
-        lo = min(lo, a)
-        hi = max(hi, b)
-    ctl[lo_slot] = max(lo, 0)
-    ctl[hi_slot] = min(hi, ny)
-    return 0
-
-
-#: the arguments of :func:`task_rows`, as :class:`lbdem.argpack.ArgPack` codes
-TASK_ROWS_SPEC = ("f8[:]", "f8[:]", "f8", "i8", "b1", "i8[:]", "i8", "i8")
 
 _GEO_TABLE = _ap.SLOTS * len(GEOMETRY_STEP_SPEC)
 _POST_TABLE = _ap.SLOTS * len(POST_ONE_CALL_SPEC)
-_ROWS_TABLE = _ap.SLOTS * len(TASK_ROWS_SPEC)
-
-
-def rows_task(p):
-    """:func:`task_rows` from its packed table (a C function for lbdem.cotask)."""
-    t = numba.carray(p, (_ROWS_TABLE,))
-    return task_rows(_ap.array1(t, 0, np.float64), _ap.array1(t, 1, np.float64),
-                     _ap.real(t, 2), _ap.integer(t, 3), _ap.flag(t, 4),
-                     _ap.array1(t, 5, np.int64), _ap.integer(t, 6), _ap.integer(t, 7))
 
 
 def geometry_task(p):

@@ -154,16 +154,3 @@ def deep_cells_reference(x, y, r, nx, ny):
     ay = np.abs(yy + 0.5 - y) + 1.5
     return ax * ax + ay * ay <= r * r
 
-
-def task_rows_reference(y, radius, inv_dx, ny, periodic_y, margin=3):
-    """NumPy twin of ``kernels.task_rows``: ``(lo, hi)`` of the rows holding the
-    disks (lattice rows ``floor(Y - R) - margin .. ceil(Y + R) + margin - 1``),
-    clipped to the grid, or None when a disk's rows wrap round a periodic y
-    border."""
-    yc = np.asarray(y, dtype=np.float64) * inv_dx
-    r = np.asarray(radius, dtype=np.float64) * inv_dx
-    a = np.floor(yc - r).astype(np.int64) - margin
-    b = np.ceil(yc + r).astype(np.int64) + margin
-    if periodic_y and (np.any(a < 0) or np.any(b > ny)):
-        return None
-    return max(int(a.min()), 0), min(int(b.max()), ny)

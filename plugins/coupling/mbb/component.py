@@ -17,8 +17,9 @@ from __future__ import annotations
 import numpy as np
 
 from lbdem import argpack
+from lbdem import cotask as CT
 
-from ..common import CouplingBase, CouplingError, count_entry
+from ..common import CouplingBase, CouplingError, co_schedule_control, co_task, count_entry
 from . import kernels as K
 from .config import MbbConfig
 
@@ -55,6 +56,10 @@ class Mbb(CouplingBase):
             self.rim = [np.empty(cap, np.int8), np.empty(cap, np.int8)]
             self._lpa = np.empty((6, self.n))     # the lattice state of the step
             self._mark(0, lp)
+        #: the two per-step calls made by the fluid kernel on its last thread,
+        #: beside the sweep of the other rows (lbdem.cotask; with two threads or
+        #: more): the control array, None when not co-scheduled
+        self._ctl = co_schedule_control(self.fluid) if self.n else None
 
     # the sizes of the step's lists live in ``_counts`` (written by the kernels)
     nn = count_entry(2, "nodes listed this step (solid, covered, refilled)")
@@ -91,8 +96,17 @@ class Mbb(CouplingBase):
         # (the current ones bounded by the boxes of the particles, as in setup)
         self._alloc(self.nsolid[a] + self.solid[b].size + 16)
         self.history_row()              # grown here when full: post_step writes the row
-        geo, self._post = self._calls_for(p, a)
-        fn, args, _ = geo
+        self._geo, self._post = self._calls_for(p, a)
+        if self._ctl is not None and self._geo[2] is not None:
+            # both calls on the fluid step's last thread; the usual call when the
+            # fluid finds it cannot (lbdem.cotask)
+            if self.fluid.co_schedule(self._task_for(a), self._ctl, self._geometry_call):
+                return
+        self._geometry_call()
+
+    def _geometry_call(self) -> None:
+        """The geometry call of the step (prepared by :meth:`run_geometry`)."""
+        fn, args, _ = self._geo
         res = fn(*args)
         if res <= K.ERR_ZOU_HE:
             c = int(self.nodes[K.ERR_ZOU_HE - res])
@@ -119,6 +133,19 @@ class Mbb(CouplingBase):
         if calls is None:
             calls = c[3][(p, a)] = self._build_calls(p, a)
         return calls
+
+    def _task_for(self, a):
+        """The task array (lbdem.cotask) of the calls with previous geometry ``a``
+        for both parities, kept with the calls (rebuilt with them)."""
+        tasks = self._calls[3]
+        t = tasks.get(("task", a))
+        if t is None:
+            g0, p0 = self._calls_for(0, a)
+            g1, p1 = self._calls_for(1, a)
+            t = tasks[("task", a)] = co_task(self, self._ctl, K.TASK_ROW_MARGIN,
+                                             (K.geometry_task, g0[2], g1[2]),
+                                             (K.post_task, p0[2], p1[2]))
+        return t[0]
 
     def _build_calls(self, p, a):
         b = a if self.static else 1 - a
@@ -148,9 +175,15 @@ class Mbb(CouplingBase):
         self.check_parity()
         if not self.n:
             return
-        # it also counts the step and its history row (room made in the geometry phase)
-        fn, args, _ = self._post
-        fn(*args)
+        ctl = self._ctl
+        if ctl is not None and ctl[CT.RAN]:
+            # made by the fluid kernel beside its sweep (lbdem.cotask)
+            ctl[CT.RAN] = 0
+        else:
+            # it also counts the step and its history row (room made in the geometry
+            # phase)
+            fn, args, _ = self._post
+            fn(*args)
         self.a = self.b
         self.move_prescribed(sim)
 

@@ -71,6 +71,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -597,3 +598,27 @@ def post_step_packed(t):
         _ap.array2(t, 25, f8), _ap.array1(t, 26, f8), _ap.real(t, 27), _ap.real(t, 28),
         _ap.array1(t, 29, f8), _ap.array1(t, 30, f8), _ap.array1(t, 31, f8),
         _ap.array2(t, 32, f8), _ap.array1(t, 33, i8))
+
+
+# ---------------------------------------------------------------------------------------
+# the per-step calls as a co-scheduled task (lbdem.cotask): made by the fluid kernel on
+# its last thread, beside the sweep of the other rows
+# ---------------------------------------------------------------------------------------
+#: rows beyond a disk's rows that its co-scheduled block keeps (common.task_rows): the
+#: links' fluid nodes (one row out), the quadratic interpolation's two more, the
+#: extrapolated refill's neighbours, and the previous step's position
+TASK_ROW_MARGIN = 4
+
+_GEO_TABLE = _ap.SLOTS * len(GEOMETRY_STEP_SPEC)
+_POST_TABLE = _ap.SLOTS * len(POST_STEP_SPEC)
+
+
+def geometry_task(p):
+    """:func:`geometry_step_packed` (a C function for lbdem.cotask)."""
+    return geometry_step_packed(numba.carray(p, (_GEO_TABLE,)))
+
+
+def post_task(p):
+    """:func:`post_step_packed` (a C function for lbdem.cotask)."""
+    post_step_packed(numba.carray(p, (_POST_TABLE,)))
+    return 0

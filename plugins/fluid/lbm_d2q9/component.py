@@ -160,6 +160,8 @@ class LbmD2Q9(Component):
         #: of co-scheduled steps (built for the arrays they name)
         self._task = None
         self._co_args = None
+        self._co_wait = 0
+        self._co_misses = 0
         #: special cells by row (cells[cell_row[y]:cell_row[y + 1]] in row y); None
         #: when they are not in row order (then no co-scheduled steps)
         ys = self.tables.cells[:, 0]
@@ -210,21 +212,36 @@ class LbmD2Q9(Component):
         return (argpack.enabled() and self.dtype == np.float64
                 and numba.get_num_threads() >= 2 and self._cell_row is not None)
 
-    def co_schedule(self, task, ctl, fallback) -> None:
+    #: steps made the usual way after two co-scheduled steps in a row were
+    #: refused or their task's ``pre`` failed: the cause then tends to last (disks
+    #: kissing, a disk across a periodic border), and each try costs a kernel
+    #: call, a failure also a second pass over the block (a single failure, such
+    #: as the first step's buffers growing, is tried again at the next step)
+    CO_RETRY_STEPS = 50
+
+    def co_schedule(self, task, ctl, fallback) -> bool:
         """Make the next step with a coupling's task on its last thread
         (``lbdem.cotask``; only where :meth:`can_co_schedule`): ``task`` and
         ``ctl`` the task and control arrays (kept alive by the caller), and
         ``fallback()`` the coupling's usual geometry call, made here when the
         task's ``rows`` refuses the step or its ``pre`` fails. The task's ``pre``
         writes the cells to leave out into :meth:`skip_buffers` (which must have
-        been asked for before), as :meth:`skip_next_step` does."""
+        been asked for before), as :meth:`skip_next_step` does. Returns False
+        (and nothing is armed: the caller makes its usual call) for
+        ``CO_RETRY_STEPS`` steps after two refused or failed ones in a row."""
+        if self._co_wait > 0:
+            self._co_wait -= 1
+            ctl[CT.WAITED] += 1
+            return False
         self._task = (task, ctl, fallback)
+        return True
 
     def _cosched_args(self, task, ctl):
         """The co-scheduled kernel's arguments for parity 0 and 1 (less ``mode``
         and ``parity``), rebuilt when one of the arrays they name is replaced."""
         t = self.tables
-        a = self._split_args
+        # the skip buffers (no cells left out unless the task's pre asks)
+        a = self._split_args if self._split_args is not None else self.skip_buffers(0)
         key = (t, self.par, self.force_field, a, task, ctl)
         c = self._co_args
         if c is None or len(c[0]) != len(key) or any(x is not y for x, y in zip(c[0], key)):
@@ -242,6 +259,13 @@ class LbmD2Q9(Component):
             # compiled by a child into numba's cache, like the usual step (lbdem.jitcache)
             ensure_cached([(k, args + (0, 0))])
         code = k(*args, 0, p)
+        if code == CT.DONE_CODE:
+            self._co_misses = 0
+        else:
+            self._co_misses += 1
+            if self._co_misses >= 2:
+                self._co_misses = 0
+                self._co_wait = self.CO_RETRY_STEPS
         if code == CT.PRE_FAILED_CODE:
             # the task's block is left unswept: the coupling's general path, then
             # the block alone

@@ -622,11 +622,11 @@ def _cosched(f, spans, row_start, cells, cell_row, rd, wr, corr, zh_type, zh_fac
     work item makes ``pre``, sweeps its block of rows and makes ``post``, the
     others sweep the remaining rows in equal parts; afterwards the block length
     moves towards the one that balances the items' cycle counts. ``mode`` 1:
-    only the block of the last mode-0 call (after its ``pre`` failed and the
-    coupling's general path ran). Every item sweeps its parts through the one
-    inlined loop below (a kernel with several copies of the sweep takes minutes
-    to compile; a sweep in a called function loses the region's vectorisation,
-    twice slower). Returns a ``lbdem.cotask`` code."""
+    only the block of the last mode-0 call, shared out among all items (after
+    its ``pre`` failed and the coupling's general path ran). Every item sweeps
+    its parts through the one inlined loop below (a kernel with several copies
+    of the sweep takes minutes to compile; a sweep in a called function loses
+    the region's vectorisation, twice slower). Returns a ``lbdem.cotask`` code."""
     ny = cell_row.shape[0] - 1
     nt = ctl[CT.THREADS]
     fl = f.reshape(f.size)
@@ -658,34 +658,39 @@ def _cosched(f, spans, row_start, cells, cell_row, rd, wr, corr, zh_type, zh_fac
     ctl[CT.RAN] = 0
     ctl[CT.ERROR] = 0
     ctl[CT.PRE] = 0
+    share = mode == 1
     for it in prange(nt):
         c0 = cycle_counter()
         task_item = it == nt - 1
-        go = task_item or mode == 0
+        # mode 1: every item sweeps a share of each part of the block
+        block = task_item or share
+        go = True
         k = 0
         ylo = 0
         yhi = 0
         first = 0
         v0 = 0
         v1 = 0
-        if task_item:
-            if mode == 0:
-                r = call_task(task[2], task[3 + parity], shared)
-                ctl[CT.PRE] = r
-                go = r >= 0
-            if go:
-                k, ylo, yhi, first = _left_out(count, meta)
-                if k > 0 and (ylo < a or yhi > b):
-                    # cells left out outside the block: the other items sweep them
-                    ctl[CT.ERROR] = 1
-                    go = False
-        else:
+        if task_item and not share:
+            r = call_task(task[2], task[3 + parity], shared)
+            ctl[CT.PRE] = r
+            go = r >= 0
+        if go and block:
+            k, ylo, yhi, first = _left_out(count, meta)
+            if k > 0 and (ylo < a or yhi > b):
+                # cells left out outside the block: the other items sweep them
+                ctl[CT.ERROR] = 1
+                go = False
+        if not block:
             v0 = it * m // (nt - 1)
             v1 = (it + 1) * m // (nt - 1)
         if go:
             for g in range(3):
-                from_cur, s0, s1, k0, k1 = _segment(g, task_item, a, b, v0, v1, L, k, ylo, yhi,
+                from_cur, s0, s1, k0, k1 = _segment(g, block, a, b, v0, v1, L, k, ylo, yhi,
                                                     first, row_start, cell_row)
+                if share:
+                    s0, s1 = s0 + it * (s1 - s0) // nt, s0 + (it + 1) * (s1 - s0) // nt
+                    k0, k1 = k0 + it * (k1 - k0) // nt, k0 + (it + 1) * (k1 - k0) // nt
                 src = cur if from_cur else spans
                 for s in range(s0, s1):
                     if parity == 0:
@@ -697,13 +702,12 @@ def _cosched(f, spans, row_start, cells, cell_row, rd, wr, corr, zh_type, zh_fac
                 if k1 > k0:
                     _special_range(f, fl, k0, k1, cells, rd, wr, corr, zh_type, zh_face,
                                    zh_val, par, force, relax, forcing, field)
-            if task_item:
-                if k > 0:
-                    count[0] = 0
-                if mode == 0:
-                    ctl[CT.POST] = call_task(task[5], task[6 + parity], shared)
-                    ctl[CT.RAN] = 1
+            if task_item and not share:
+                ctl[CT.POST] = call_task(task[5], task[6 + parity], shared)
+                ctl[CT.RAN] = 1
         ctl[CT.CYCLES + it] = cycle_counter() - c0
+    # the cells left out are for this step only
+    count[0] = 0
     if ctl[CT.ERROR]:
         return CT.ERROR_CODE
     if mode == 1:

@@ -3,8 +3,8 @@ on the last thread of the fluid step's parallel region, beside the sweep of the
 other rows. Every cell is computed as in the usual step (the AA pattern gives
 each cell its own nine slots), so the figures must be those of the usual step
 and the coupling's usual calls, to the bit: the fluid kernel against the usual
-step with do-nothing tasks, the whole imb coupling against itself with the
-co-scheduling off, including the steps where it hands over to the usual path.
+step with do-nothing tasks, each coupling model (imb, mbb, ib) against itself
+with the co-scheduling off, including the steps where it hands over to the usual path.
 The block split (``_segment``), the balance and the task's rows against NumPy.
 """
 import numba
@@ -15,8 +15,7 @@ import lbdem
 from lbdem import argpack
 from lbdem import cotask as CT
 from lbdem.plugins.coupling.imb import kernels as IK
-from lbdem.plugins.coupling.imb import reference as IR
-from lbdem.plugins.coupling.imb.component import Imb
+from lbdem.plugins.coupling import common as CC
 from lbdem.plugins.fluid.lbm_d2q9 import kernels as FK
 from lbdem.plugins.fluid.lbm_d2q9 import reference as FR
 from lbdem.jitcache import ensure_cached
@@ -232,9 +231,11 @@ def test_task_rows_hold_every_covered_cell(monkeypatch):
             c = coupling_of(sim)
             pa = c.p
             ctl = CT.control(2)
-            code = IK.task_rows(pa.y, pa.radius, 1.0 / sim.units.dx, sim.ny, periodic, ctl,
+            m = IK.TASK_ROW_MARGIN
+            code = CC.task_rows(pa.y, pa.radius, 1.0 / sim.units.dx, sim.ny, periodic, m, ctl,
                                 CT.LO, CT.HI)
-            ref = IR.task_rows_reference(pa.y, pa.radius, 1.0 / sim.units.dx, sim.ny, periodic)
+            ref = CC.task_rows_reference(pa.y, pa.radius, 1.0 / sim.units.dx, sim.ny, periodic,
+                                         m)
             assert (code == 0) == (ref is not None)
             if ref is None:
                 continue
@@ -244,14 +245,14 @@ def test_task_rows_hold_every_covered_cell(monkeypatch):
             assert rows.min() >= lo + 1 and rows.max() < hi - 1
     # a disk across a periodic y border: refused
     ctl = CT.control(2)
-    assert IK.task_rows(np.array([1.0]), np.array([3.0]), 1.0, 60, True, ctl, CT.LO, CT.HI) == 1
+    assert CC.task_rows(np.array([1.0]), np.array([3.0]), 1.0, 60, True, 3, ctl, CT.LO,
+                        CT.HI) == 1
 
 
-def _imb_run(monkeypatch, parts, steps, co, bnd, **kw):
+def _run(monkeypatch, model, parts, steps, co, bnd, options=None, **kw):
     _threads(monkeypatch, 2)
-    # the one-call path (the one co-scheduled) for these small disks
     sim = lbdem.Simulation(scene(40, 96, boundaries=bnd, particles=parts,
-                                 coupling={"type": "imb"}, **kw))
+                                 coupling={"type": model, **(options or {})}, **kw))
     c = coupling_of(sim)
     if not co:
         c._ctl = None
@@ -267,40 +268,51 @@ WALLS = {"x": "wall", "y": "wall"}
 MOVING = [disk(12.3, 30.2, 6.4, "prescribed", v=(0.02, 0.08), omega=0.01),
           disk(27.1, 55.0, 4.3, "prescribed", v=(-0.02, -0.07), omega=-0.02)]
 CASES = {
-    # disks moving across rows (the left-out cells' rows change during the run)
+    # disks moving across rows (imb: the left-out cells' rows change during the run)
     "walls": (MOVING, WALLS, {}),
     # TRT, a body force, periodic
     "trt": (MOVING, None, {"collision": "trt", "tau": 0.65, "force": (2e-7, -1e-7)}),
-    # boxes that come to overlap: the usual path for those steps (pre fails)
+    # boxes that come to overlap (imb: the usual path for those steps, its pre fails)
     "touching": ([disk(20.2, 40.3, 6.1, "prescribed", v=(0.0, 0.08)),
                   disk(20.7, 54.1, 5.2, "prescribed", v=(0.0, -0.08))], WALLS, {}),
     # a disk across the periodic y border: refused (the usual calls)
     "wrap": ([disk(12.3, 2.5, 5.1, "prescribed", v=(0.02, 0.08)),
               disk(27.1, 50.7, 4.3, "prescribed", v=(-0.02, -0.07))], None, {}),
+    # fixed disks (mbb, ib: the geometry kept from step to step)
+    "fixed": ([disk(12.3, 30.2, 6.4), disk(27.1, 55.0, 4.3)], WALLS, {}),
 }
+#: the options each model is run with besides its defaults (the ones that reach
+#: furthest from the disk)
+OPTIONS = {"imb": [{}], "mbb": [{}, {"links": "bouzidi_quadratic", "refill": "extrapolation"}],
+           "ib": [{}, {"kernel": "peskin4", "iterations": 3}]}
+RUNS = [(m, c, k) for m in OPTIONS for c in CASES for k in range(len(OPTIONS[m]))
+        if not (m == "imb" and c == "fixed")]
 
 
 @two_threads
-@pytest.mark.parametrize("case", list(CASES))
-def test_imb_co_scheduled_to_the_bit(monkeypatch, case):
-    """imb with its calls co-scheduled against imb with them made as usual:
-    populations, force, torque, force history, particle positions, to the bit;
-    the steps were co-scheduled, handed over or refused as the case says."""
+@pytest.mark.parametrize("model, case, k", RUNS)
+def test_co_scheduled_to_the_bit(monkeypatch, model, case, k):
+    """Each model with its calls co-scheduled against the same model with them
+    made as usual: populations, force, torque, force history, particle
+    positions, to the bit; the steps were co-scheduled, handed over or refused
+    as the case says."""
     parts, bnd, kw = CASES[case]
+    opts = OPTIONS[model][k]
     steps = 14
-    sim, c, got = _imb_run(monkeypatch, parts, steps, True, bnd, **kw)
+    sim, c, got = _run(monkeypatch, model, parts, steps, True, bnd, opts, **kw)
     ctl = c._ctl
     assert ctl is not None
     done, refused, failed = ctl[CT.DONE], ctl[CT.REFUSED], ctl[CT.FAILED]
-    assert done + refused + failed == steps
-    if case == "touching":
-        assert failed > 0 and done > 0
-    elif case == "wrap":
-        assert refused == steps
+    # after two refused or failed steps in a row the fluid waits CO_RETRY_STEPS
+    assert done + refused + failed + ctl[CT.WAITED] == steps
+    if case == "wrap":
+        assert refused == 2 and ctl[CT.WAITED] == steps - 2
+    elif case == "touching" and model == "imb":
+        assert failed >= 2 and done > 0 and ctl[CT.WAITED] > 0
     else:
-        # the first step grows the buffers (the usual path), the rest co-scheduled
+        # at most the first step on the usual path (buffers grown there)
         assert done >= steps - 1
-    _, c2, want = _imb_run(monkeypatch, parts, steps, False, bnd, **kw)
+    _, c2, want = _run(monkeypatch, model, parts, steps, False, bnd, opts, **kw)
     assert c2._ctl is None
     for a, b in zip(got, want):
         if a is None:
