@@ -339,7 +339,15 @@ class CouplingBase(Component):
                 "torque": (tail[:, 2 * n:].mean(0) * ts).tolist(),
                 "fx_std": (tail[:, 0:2 * n:2].std(0) * fs).tolist(),
                 "fy_std": (tail[:, 1:2 * n:2].std(0) * fs).tolist()}
-        return {"hydrodynamic": out, "coupling": {"model": self.name, **self.describe()}}
+        cpl = {"model": self.name, **self.describe()}
+        ctl = getattr(self, "_ctl", None)
+        if ctl is not None:
+            # steps whose two calls ran beside the fluid sweep (lbdem.cotask), and
+            # those made the usual way: refused, handed over, or while waiting
+            cpl["co_scheduled"] = {"steps": int(ctl[CT.DONE]), "refused": int(ctl[CT.REFUSED]),
+                                   "handed_over": int(ctl[CT.FAILED]),
+                                   "waiting": int(ctl[CT.WAITED])}
+        return {"hydrodynamic": out, "coupling": cpl}
 
     def checkpoint_state(self, sim) -> dict:
         return {"force": self.force, "torque": self.torque}

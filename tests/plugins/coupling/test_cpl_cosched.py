@@ -305,6 +305,8 @@ def test_co_scheduled_to_the_bit(monkeypatch, model, case, k):
     done, refused, failed = ctl[CT.DONE], ctl[CT.REFUSED], ctl[CT.FAILED]
     # after two refused or failed steps in a row the fluid waits CO_RETRY_STEPS
     assert done + refused + failed + ctl[CT.WAITED] == steps
+    assert c.summary_entries(sim)["coupling"]["co_scheduled"] == {
+        "steps": done, "refused": refused, "handed_over": failed, "waiting": ctl[CT.WAITED]}
     if case == "wrap":
         assert refused == 2 and ctl[CT.WAITED] == steps - 2
     elif case == "touching" and model == "imb":
