@@ -153,4 +153,3 @@ def deep_cells_reference(x, y, r, nx, ny):
     ax = np.abs(xx + 0.5 - x) + 1.5
     ay = np.abs(yy + 0.5 - y) + 1.5
     return ax * ax + ay * ay <= r * r
-

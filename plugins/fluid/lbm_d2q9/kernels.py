@@ -1117,7 +1117,8 @@ def select_kernels(collision="bgk", forcing="guo", has_force_field=False):
     """Pick the compiled variant once.  Returns a namespace with the fused
     ``step_even``/``step_odd`` (bulk + special cells, what ``step`` calls), the
     separate ``bulk_even``, ``bulk_odd`` and ``special`` (= ``special_even`` =
-    ``special_odd``: one kernel, the link table of the parity is passed), plus
+    ``special_odd``: one kernel, the link table of the parity is passed), the
+    ``cosched`` step (a coupling's calls on its last thread, lbdem.cotask), plus
     ``collision``, ``forcing``, ``has_force_field`` and ``name``.
     ``forcing='none'`` ignores the field.  Nothing is compiled here: numba
     compiles (or loads from its cache) each kernel on its first call."""
