@@ -95,6 +95,21 @@ class CouplingBase(Component):
     phase = ("geometry", "post_fluid")
     requires = ("populations",)
     provides = ("hydrodynamic_force",)
+    #: the control array of co-scheduled steps (lbdem.cotask; see
+    #: :func:`co_schedule_control`), None for a model or a run without them
+    _ctl = None
+
+    def co_scheduled_done(self) -> bool:
+        """Whether the fluid made this step's geometry and post calls beside its
+        sweep (lbdem.cotask): then the post-fluid phase has only to publish; the
+        force history is grown here when the post call found it full."""
+        ctl = self._ctl
+        if ctl is None or not ctl[CT.RAN]:
+            return False
+        ctl[CT.RAN] = 0
+        if ctl[CT.POST]:
+            self.grow_history()
+        return True
 
     # -- scene checks (lbdem check) ---------------------------------------------
     @classmethod

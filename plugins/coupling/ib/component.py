@@ -26,7 +26,6 @@ import warnings
 import numpy as np
 
 from lbdem import argpack
-from lbdem import cotask as CT
 from lbdem.state.particles import FREE
 
 from ..common import (_NO_ROW, CouplingBase, CouplingError, co_schedule_control, co_task,
@@ -360,15 +359,11 @@ class Ib(CouplingBase):
         self.check_parity()
         if not self.n:
             return
-        ctl = self._ctl
-        if ctl is not None and ctl[CT.RAN]:
+        if self.co_scheduled_done():
             # made by the fluid kernel beside its sweep (lbdem.cotask): the counts
             # its geometry call wrote
-            ctl[CT.RAN] = 0
             self._nm = int(self._counts[0])
             self._nu = self.nu = int(self._counts[1])
-            if ctl[CT.POST]:
-                self.grow_history()
         elif self.override:
             # it also counts the step and its history row
             fn, args, _ = self._post

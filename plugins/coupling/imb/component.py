@@ -23,7 +23,6 @@ import numba
 import numpy as np
 
 from lbdem import argpack
-from lbdem import cotask as CT
 from lbdem.plugins.fluid.lbm_d2q9 import slots as S
 from lbdem.plugins.solid_fraction.common import SolidFractionStrategy
 from lbdem.plugins.solid_fraction.sector_triangle.component import SectorTriangle
@@ -521,12 +520,8 @@ class Imb(CouplingBase):
         if not self.n:
             return
         if self._fusable:
-            ctl = self._ctl
-            if ctl is not None and ctl[CT.RAN]:
+            if self.co_scheduled_done():
                 # made by the fluid kernel beside its sweep (lbdem.cotask)
-                ctl[CT.RAN] = 0
-                if ctl[CT.POST]:
-                    self.grow_history()
                 self.move_prescribed(sim)
                 return
             # the mixed collision, the forces and their SI values in one call

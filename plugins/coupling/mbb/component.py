@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 
 from lbdem import argpack
-from lbdem import cotask as CT
 
 from ..common import CouplingBase, CouplingError, co_schedule_control, co_task, count_entry
 from . import kernels as K
@@ -175,11 +174,7 @@ class Mbb(CouplingBase):
         self.check_parity()
         if not self.n:
             return
-        ctl = self._ctl
-        if ctl is not None and ctl[CT.RAN]:
-            # made by the fluid kernel beside its sweep (lbdem.cotask)
-            ctl[CT.RAN] = 0
-        else:
+        if not self.co_scheduled_done():
             # it also counts the step and its history row (room made in the geometry
             # phase)
             fn, args, _ = self._post
