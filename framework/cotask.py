@@ -11,7 +11,8 @@ a coupling that reads and writes only the slots of cells in a block of rows can
 work on that block while the other threads sweep the rest of the grid.
 
 The protocol (the fluid side: ``lbm_d2q9`` ``co_schedule`` and its
-``cosched_*`` kernels; a coupling side: ``imb``):
+``cosched_*`` kernels; the coupling side: ``imb``, ``mbb``, ``ib`` with
+``plugins/coupling/common.py`` ``co_task``):
 
 * the coupling compiles three task functions ``int64 f(int64 *table)`` (each a
   packed call, :mod:`lbdem.argpack`, made a C function by :func:`task_address`):
@@ -27,11 +28,13 @@ The protocol (the fluid side: ``lbm_d2q9`` ``co_schedule`` and its
   threads finish together;
 * when ``rows`` refuses, the fluid makes its usual step and the coupling its usual
   calls; when ``pre`` fails, the block is left unswept, the coupling's general
-  geometry path runs and the fluid then sweeps the block alone.
+  geometry path runs and the fluid then sweeps the block with all its threads;
+  after two such steps in a row the fluid makes the next ``CO_RETRY_STEPS`` (50)
+  the usual way (``co_schedule`` returns False).
 
 A step made this way computes every cell exactly as the fluid's usual step and
 the coupling's usual calls do, so the results are the same to the bit
-(``tests/couplings/test_cpl_cosched.py``).
+(``tests/plugins/coupling/test_cpl_cosched.py``).
 
 Control array ``ctl`` (int64), slots :data:`THREADS` ... :data:`CYCLES` below.
 Task array (int64): the addresses ``rows_fn, rows_table, pre_fn, pre_table[parity 0],
