@@ -28,8 +28,7 @@ import numpy as np
 from lbdem import argpack
 from lbdem.state.particles import FREE
 
-from ..common import (_NO_ROW, CouplingBase, CouplingError, co_schedule_control, co_task,
-                     scene_error)
+from ..common import CouplingBase, CouplingError, co_schedule_control, co_task, scene_error
 from . import kernels as K
 from .config import IbConfig
 
