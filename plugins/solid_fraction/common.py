@@ -617,6 +617,12 @@ class SolidFractionStrategy(Component):
         fracs_buf)``, CSR by particle (the first ``offsets[-1]`` entries)."""
         raise NotImplementedError
 
+    def capacity(self, cx, cy, r, nx, ny, px, py) -> int:
+        """Entries :meth:`list_kernel` can write at most for these disks (their
+        bounding-box cells inside the domain): a caller that passes its own
+        buffers makes them this large, so the kernel never allocates."""
+        return int(capacity_offsets(cx, cy, r, nx, ny, px, py)[-1])
+
     def _threaded(self, cx, cy, r, nx, ny, px, py, threads):
         from concurrent.futures import ThreadPoolExecutor
         bounds = np.linspace(0, cx.shape[0], threads + 1).astype(np.int64)

@@ -52,12 +52,15 @@ def test_fixed_geometry_computed_once(monkeypatch):
     sim.run(10)
     assert seen.count((8.0,)) == 1                     # the fixed disk, once
     assert sum(1 for s in seen if s != (8.0,)) == 10   # the moving one, every step
-    # all fixed: geometry once, slots cached per parity
+    # all fixed: the field mapped once
     sim2 = lbdem.Simulation(scene(32, 32, particles=parts[:1], coupling={"type": "imb"}))
     c2 = coupling_of(sim2)
     assert c2.static
+    calls = []
+    orig_map = c2._map
+    monkeypatch.setattr(c2, "_map", lambda: (calls.append(1), orig_map())[1])
     sim2.run(6)
-    assert sorted(c2._slot_cache) == [0, 1]
+    assert len(calls) == 1
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -31,10 +31,11 @@ PARTS = [disk(9.3, 9.7, 4.6, "prescribed", v=(0.03, -0.01), omega=0.004),
 
 
 def _compare(walls=False, tau=0.8, collision="bgk", forcing="guo", g=(2e-5, -1e-5),
-             sf="sector_triangle", steps=4, parts=PARTS, **cpl):
+             sf="sector_triangle", steps=4, parts=PARTS, threads=1, **cpl):
     sc = scene(NX, NY, tau=tau, collision=collision, forcing=forcing, force=g,
                boundaries=WALLS if walls else None, particles=parts,
-               coupling={"type": "imb", **cpl}, solid_fraction=sf)
+               coupling={"type": "imb", **cpl}, solid_fraction=sf,
+               run={"threads": threads})
     sim = lbdem.Simulation(scene=sc)
     rho, ux, uy = random_state(sim)
     c = coupling_of(sim)
@@ -85,61 +86,83 @@ def test_every_strategy(sf):
 
 
 def test_shared_cells_paper_force():
-    # the two prescribed disks below overlap the same cells: shares add up to B
+    # the two prescribed disks below overlap the same cells: the field holds both
     parts = [disk(10.0, 10.0, 4.5, "prescribed", v=(0.02, 0.0)),
              disk(17.5, 10.4, 3.5, "fixed")]
     sim, ref = _compare(parts=parts, force="paper", steps=2)
     c = coupling_of(sim)
-    shared = np.diff(c.ustart[:c.nu + 1]) > 1
-    assert shared.any()
-    for u in np.flatnonzero(shared):
-        a, b = c.ustart[u], c.ustart[u + 1]
-        assert abs(c.e_bp[a:b].sum() - c.bcell[u]) < 1e-14
+    assert (c.ns > 1).any()
 
 
 def test_weight_kernel():
     eps = np.linspace(0, 1, 11)
     for mode, name in ((K.WEIGHT_B1, "B1"), (K.WEIGHT_B2, "B2")):
-        got = np.array([K.weight(e, 0.8, mode) for e in eps])
+        got = np.array([K.weight_kernel(e, 0.8, mode) for e in eps])
         np.testing.assert_allclose(got, weight_reference(eps, 0.8, name), rtol=1e-15)
-    assert K.weight(1.0, 0.8, K.WEIGHT_B2) == 1.0 and K.weight(0.0, 0.8, K.WEIGHT_B2) == 0.0
+    assert K.weight_kernel(1.0, 0.8, K.WEIGHT_B2) == 1.0
+    assert K.weight_kernel(0.0, 0.8, K.WEIGHT_B2) == 0.0
 
 
-def test_build_cells_matches_strategy_weights():
-    """Per-particle shares from build_cells equal B * weights()/eps of CellLists."""
+def test_field_slots_against_numpy():
+    """map_field: every cell holds exactly the list entries of the particles
+    covering it, in particle order; the runs and special cells partition the
+    covered cells; ns is cleared where the previous call wrote."""
     from lbdem.plugin_manager import get_registry
     cls = get_registry().get("solid_fraction", "sector_triangle")
     sf = cls(cls.Config())
-    centers = [[10.2, 10.1], [14.0, 11.0], [12.1, 13.9]]
-    res = sf.compute(centers, [3.3, 3.1, 2.7], (NY, NX), (True, True))
-    m = res.cells.size
-    out = [np.empty(m, np.int64), np.zeros(m + 1, np.int64), np.empty(m, np.int64),
-           np.empty(m), np.empty(m), np.empty(m, np.int8)]
-    slot_map = np.full(NX * NY, -1, np.int32)
-    c = np.array(centers)
-    nu = K.build_cells(res.cells, res.fractions, res.particle_index(), slot_map, 0.8,
-                       K.WEIGHT_B2, NX, NY, True, True, c[:, 0].copy(), c[:, 1].copy(),
-                       np.array([3.3, 3.1, 2.7]), *out)
-    ucell, ustart, e_pid, e_bp, bcell, interior = out
-    assert np.all(slot_map == -1) and nu == np.unique(res.cells).size
-    w = res.weights()
-    raw = res.raw_field().ravel()
-    eps = np.minimum(raw, 1.0)
-    B = weight_reference(eps, 0.8)
-    expect = {(int(c), int(p)): B[c] * wk / eps[c]
-              for c, p, wk in zip(res.cells, res.particle_index(), w)}
-    for u in range(nu):
-        for e in range(ustart[u], ustart[u + 1]):
-            assert abs(e_bp[e] - expect[(int(ucell[u]), int(e_pid[e]))]) < 1e-14
-    assert (raw > 1).any()
+    nx, ny = NX, NY
+    kind = -np.ones((ny, nx), np.int64)
+    kind[0, :] = kind[-1, :] = kind[:, 0] = kind[:, -1] = 0
+    ordinary = K.ordinary_mask(kind)
+    ns = np.zeros(nx * ny, np.uint8)
+    sent = np.zeros((nx * ny, K.SLOTS), np.int32)
+    ucell = np.zeros(4000, np.int64)
+    counts = np.zeros(6, np.int64)
+    rowtab = np.zeros((ny + 1, 2), np.int64)
+    for centers, radii in (([[10.2, 10.1], [14.0, 11.0], [12.1, 13.9]], [3.3, 3.1, 2.7]),
+                           ([[3.0, 17.5], [20.5, 4.2]], [2.5, 3.9])):
+        res = sf.compute(centers, radii, (ny, nx), (True, True), field=False)
+        m = res.cells.size
+        runs = np.zeros((m, 3), np.int64)
+        spec = np.zeros(m, np.int64)
+        K.map_field(res.cells, m, nx, ordinary, (ns, sent, ucell), runs, spec, rowtab, counts)
+        owner = res.particle_index()
+        expect = {}
+        for e in range(m):
+            expect.setdefault(int(res.cells[e]), []).append(e)
+        assert counts[K.C_NU] == len(expect) and counts[K.C_OVER] == 0
+        assert set(np.flatnonzero(ns)) == set(expect)
+        for c, es in expect.items():
+            assert list(sent[c, :ns[c]]) == es
+            assert list(owner[es]) == sorted(owner[es])
+        got = set()
+        for y, x0, x1 in runs[:counts[K.C_NRUNS]]:
+            cells = set(range(y * nx + x0, y * nx + x1 + 1))
+            assert not cells & got
+            got |= cells
+            assert all(ordinary[c] for c in cells)
+        special = set(spec[:counts[K.C_NSPEC]].tolist())
+        assert not special & got and special | got == set(expect)
+        assert all(not ordinary[c] for c in special)
+        assert (res.raw_field() > 1).any() or len(radii) == 2
 
 
-@pytest.mark.parametrize("force", ["paper", "standard"])
-@pytest.mark.parametrize("disjoint", [False, True])
-def test_parallel_paths(monkeypatch, force, disjoint):
-    """The parallel kernels (used from PARALLEL_MIN_CELLS cells on), and the
-    grouping-free path for particles whose boxes cannot share a cell, agree
-    with the reference."""
-    monkeypatch.setattr(K, "PARALLEL_MIN_CELLS", 0)
-    parts = [PARTS[0], PARTS[2]] if disjoint else PARTS
-    _compare(steps=3, force=force, walls=True, parts=parts)
+def test_threads_agree_to_the_bit():
+    """The forces and populations with 2 threads equal those with 1 to the bit
+    (the reduction sums each particle's entries in list order; the lists are
+    split over the threads and joined in particle order)."""
+    import numba
+    old = numba.get_num_threads()
+    parts = [disk(3.0 + 2.9 * (k % 8), 3.0 + 4.5 * (k // 8), 1.3, "prescribed",
+                  v=(0.01 * (k % 3), -0.005 * (k % 2)), omega=0.001 * k) for k in range(32)]
+    try:
+        out = []
+        for t in (1, 2):
+            sim, _ = _compare(steps=3, walls=True, parts=parts, threads=t)
+            c = coupling_of(sim)
+            assert (c._chunks is not None) == (t == 2)
+            out.append((c.force.copy(), c.torque.copy(), natural(sim).copy()))
+        for a, b in zip(*out):
+            assert np.array_equal(a, b)
+    finally:
+        numba.set_num_threads(old)
