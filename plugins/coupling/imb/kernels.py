@@ -506,7 +506,9 @@ def _collide_runs(fl, ns, sent, runs, rowtab, nrows, ent, lp, ip, par, tau, rowB
         feqs = np.empty(9)
         om = np.empty(9)
         bsum = 0.0
-        for t in range(rowtab[r, 0], rowtab[r + 1, 0]):
+        # the runs are stored by decreasing column: read them backwards, so a row
+        # is walked in memory order
+        for t in range(rowtab[r + 1, 0] - 1, rowtab[r, 0] - 1, -1):
             y = runs[t, 0]
             for x in range(runs[t, 1], runs[t, 2] + 1):
                 base = y * nxa + x

@@ -25,13 +25,6 @@ def weight_reference(eps, tau, weighting="B2"):
     return eps * a / ((1.0 - eps) + a)
 
 
-def lattice_state_reference(x, y, vx, vy, omega, radius, inv_dx, k, dt):
-    """NumPy twin of ``kernels.lattice_state`` (without the disjoint test): the
-    (6, n) lattice state ``x, y, radius`` times ``inv_dx``, velocities times
-    ``k = dt / dx``, ``omega`` times ``dt``."""
-    return np.stack([x * inv_dx, y * inv_dx, vx * k, vy * k, omega * dt, radius * inv_dx])
-
-
 def publish_si_reference(F, T, fsi, tsi):
     """NumPy twin of ``kernels.publish_si``: ``(hfx, hfy, htorque, history row)``."""
     return F[:, 0] * fsi, F[:, 1] * fsi, T * tsi, np.concatenate([F.ravel(), T])
@@ -144,13 +137,3 @@ class ReferenceIMB(ReferenceLBM):
             if self.periodic[1]:
                 self.P["y"] %= self.ny
 
-
-def deep_cells_reference(x, y, r, nx, ny):
-    """NumPy twin of ``kernels.deep_spans`` for one particle (no wrap): the
-    mask (ny, nx) of the cells whose 3 x 3 block lies inside the disk, the
-    per-cell test of ``kernels.build_cells``:
-    ``(|dx| + 3/2)^2 + (|dy| + 3/2)^2 <= r^2`` for the cell-centre offset."""
-    yy, xx = np.mgrid[0:ny, 0:nx]
-    ax = np.abs(xx + 0.5 - x) + 1.5
-    ay = np.abs(yy + 0.5 - y) + 1.5
-    return ax * ax + ay * ay <= r * r
