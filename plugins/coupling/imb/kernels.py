@@ -401,11 +401,13 @@ def _single(f0, f1, f2, f3, f4, f5, f6, f7, f8, e, x, y, ent, lp, ip, par, tau, 
             f8 + keep * (o8 - f8) + B * m8, B)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cell(f, out, x, y, ns, sent, ent, lp, ip, par, tau, feq, feqs, om):
     """The IMB collision of cell (x, y): ``f`` (9) pre-collision populations
     in, ``out`` (9) post-collision out; each of its entries' force and torque
-    into ``ent[2]`` (fe). Returns the cell's B."""
+    into ``ent[2]`` (fe). Returns the cell's B. Every case (several particles,
+    every operator, both forces); not inlined: compiled once for the runs and
+    the special cells (the common cells take :func:`_single`)."""
     fracs, owner, fe = ent
     nx = ip[I_NX]
     ny = ip[I_NY]
