@@ -142,6 +142,16 @@ class Imb(CouplingBase):
             X, Y, R = (np.ascontiguousarray(lp[i][ids]) for i in (0, 1, 5))
         grid = (self.nx, self.ny, self.periodic[0], self.periodic[1])
         args = (*grid, _EMPTY_F)
+        if not hasattr(self.sf, "list_kernel"):
+            # a strategy that only implements compute(): its lists copied in
+            res = self.sf.compute(np.stack([X, Y], axis=1), R, (self.ny, self.nx),
+                                  self.periodic, field=False)
+            m = int(res.offsets[-1])
+            self._reserve(start + m)
+            self.cells[start:start + m] = res.cells[:m]
+            self.fracs[start:start + m] = res.fractions[:m]
+            K.entry_owner(res.offsets, ids, self.owner, start, self.first, self.last)
+            return m
         if self._chunks is None:
             # the buffers a view of ours, as large as the strategy can need
             self._reserve(start + self.sf.capacity(X, Y, R, *grid))

@@ -166,3 +166,28 @@ def test_threads_agree_to_the_bit():
             assert np.array_equal(a, b)
     finally:
         numba.set_num_threads(old)
+
+
+def test_strategy_with_compute_only():
+    """A solid-fraction strategy that implements only ``compute`` (no list
+    kernel) gives the same run to the bit: imb copies its lists."""
+    class ComputeOnly:
+        def __init__(self, sf):
+            self._sf = sf
+            self.name = sf.name
+
+        def compute(self, *a, **kw):
+            return self._sf.compute(*a, **kw)
+
+    out = []
+    for wrap in (False, True):
+        sc = scene(NX, NY, particles=PARTS, coupling={"type": "imb"}, force=(2e-5, -1e-5))
+        sim = lbdem.Simulation(scene=sc)
+        random_state(sim)
+        c = coupling_of(sim)
+        if wrap:
+            c.sf = ComputeOnly(c.sf)
+        sim.run(3)
+        out.append((c.force.copy(), natural(sim).copy()))
+    assert np.abs(out[0][0]).max() > 1e-6
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
