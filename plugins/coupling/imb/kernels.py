@@ -402,12 +402,18 @@ def _single(f0, f1, f2, f3, f4, f5, f6, f7, f8, e, x, y, ent, lp, ip, par, tau, 
 
 
 @njit(cache=True)
-def _cell(f, out, x, y, ns, sent, ent, lp, ip, par, tau, feq, feqs, om):
-    """The IMB collision of cell (x, y): ``f`` (9) pre-collision populations
-    in, ``out`` (9) post-collision out; each of its entries' force and torque
-    into ``ent[2]`` (fe). Returns the cell's B. Every case (several particles,
+def _cell(work, x, y, ns, sent, ent, lp, ip, par, tau):
+    """The IMB collision of cell (x, y): ``work`` (5, 9) rows ``f`` (the nine
+    pre-collision populations, in), ``out`` (post-collision, out) and three
+    scratch rows; each of its entries' force and torque into ``ent[2]`` (fe).
+    Returns the cell's B. Every case (several particles,
     every operator, both forces); not inlined: compiled once for the runs and
     the special cells (the common cells take :func:`_single`)."""
+    f = work[0]
+    out = work[1]
+    feq = work[2]
+    feqs = work[3]
+    om = work[4]
     fracs, owner, fe = ent
     nx = ip[I_NX]
     ny = ip[I_NY]
@@ -502,11 +508,9 @@ def _collide_runs(fl, ns, sent, runs, rowtab, nrows, ent, lp, ip, par, tau, rowB
     fast = ip[I_FMODE] == FORCE_STANDARD and ip[I_OP] != OP_SUPERPOSITION
     fe = ent[2]
     for r in prange(nrows):
-        f = np.empty(9)
-        out = np.empty(9)
-        feq = np.empty(9)
-        feqs = np.empty(9)
-        om = np.empty(9)
+        work = np.empty((5, 9))
+        f = work[0]
+        out = work[1]
         bsum = 0.0
         # the runs are stored by decreasing column: read them backwards, so a row
         # is walked in memory order
@@ -551,7 +555,7 @@ def _collide_runs(fl, ns, sent, runs, rowtab, nrows, ent, lp, ip, par, tau, rowB
                     f[6] = f6
                     f[7] = f7
                     f[8] = f8
-                    b = _cell(f, out, x, y, ns, sent, ent, lp, ip, par, tau, feq, feqs, om)
+                    b = _cell(work, x, y, ns, sent, ent, lp, ip, par, tau)
                     o0 = out[0]
                     o1 = out[1]
                     o2 = out[2]
@@ -593,11 +597,9 @@ def _collide_special(fl, ns, sent, spec_cells, nspec, tables, ent, lp, ip, par, 
     nx = ip[I_NX]
     parity = ip[I_PARITY]
     fe = ent[2]
-    f = np.empty(9)
-    out = np.empty(9)
-    feq = np.empty(9)
-    feqs = np.empty(9)
-    om = np.empty(9)
+    work = np.empty((5, 9))
+    f = work[0]
+    out = work[1]
     bsum = 0.0
     for s in range(nspec):
         c = spec_cells[s]
@@ -614,7 +616,7 @@ def _collide_special(fl, ns, sent, spec_cells, nspec, tables, ent, lp, ip, par, 
             continue
         for q in range(9):
             f[q] = gbuf[s, q]
-        bsum += _cell(f, out, x, y, ns, sent, ent, lp, ip, par, tau, feq, feqs, om)
+        bsum += _cell(work, x, y, ns, sent, ent, lp, ip, par, tau)
         rho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8]
         for q in range(9):
             fl[wr_t[parity, k, q]] = out[q] + corr_t[k, q] * rho
