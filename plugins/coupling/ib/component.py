@@ -1,14 +1,16 @@
 """The ``ib`` coupling component: markers -> stencils -> direct forcing -> force field.
 
-Physics in ``kernels.py`` (NumPy twin in ``reference.py``). The IB acts
-through Guo forcing of the node forces: ``run_geometry`` computes them from the
+Physics in ``kernels.py`` (NumPy twin in ``reference.py``; its module docstring
+describes the parallel layout). The IB acts through Guo forcing of the node
+forces: ``run_geometry`` (one kernel call, ``K.geometry``) builds the markers
+and support nodes of all particles and runs the direct forcing on the
 pre-collision moments of the support nodes (read from their AA slots for the
-coming parity); with ``spreading: override`` (default) it also gathers those
-nodes' populations and ``run_post_fluid`` recomputes them with the forced
-collision over the fluid's result; with ``spreading: force_field`` the forces
-go into the fluid's per-cell force field (the fluid component's
-``enable_force_field``) before its step. ``run_post_fluid`` then publishes
-the reaction on the particles and moves prescribed ones.
+coming parity); with ``spreading: override`` (default) ``run_post_fluid`` (one
+call, ``K.post_override``) spreads the last forces and corrects the support
+nodes over the fluid's result; with ``spreading: force_field`` the forces go
+into the fluid's per-cell force field (the fluid component's
+``enable_force_field``) before its step. ``run_post_fluid`` then publishes the
+reaction on the particles and moves prescribed ones.
 
 Light particles: with ``internal_mass: rigid_body`` the fluid inside a free
 particle is taken to move rigidly with it (Uhlmann 2005). The correction is
@@ -20,13 +22,12 @@ warns below 1.2.
 """
 from __future__ import annotations
 
-import math
 import warnings
 from typing import ClassVar
 
 import numpy as np
 
-from lbdem.lbm import P_GX, P_GY, P_SHIFT, make_params
+from lbdem.lbm import FORCING_SIMPLE, P_GX, P_GY, P_SHIFT, make_params
 from lbdem.state.particles import FREE
 
 from ..common import CouplingBase, CouplingError, scene_error
@@ -86,6 +87,11 @@ class Ib(CouplingBase):
         self.override = cfg.spreading == "override"
         self.field = None if self.override else self.fluid.enable_force_field()
         self.st = self.fluid.coupling_state()
+        if self.st.forcing == FORCING_SIMPLE:
+            # check_scene refuses it; the override correction (K.guo_delta) takes the
+            # fluid's own collision as unforced or Guo-forced
+            raise CouplingError("the ib coupling spreads its force through Guo's forcing: "
+                                "set fluid.forcing: guo")
         if self.override:
             # the fluid's collision with Guo forcing (the forced collision of the
             # support nodes), from the rates the fluid's own ``par`` is built from
@@ -93,25 +99,41 @@ class Ib(CouplingBase):
             omp, omm = fl.relaxation_rates
             self.par_guo = make_params(fl.f.dtype, omp, omm, *fl.force, forcing="guo")
         self.width = K.KERNELS[cfg.kernel]
-        self.mark = np.full(self.nx * self.ny, -1, np.int32)
-        self.nu = 0
-        self.unodes = np.empty(0, np.int64)
+        self._rigid = cfg.internal_mass == "rigid_body"
+        # markers of a fixed set are kept (a spinning disk's markers turn with theta)
+        self._static = bool(self.static and not np.any(self.p.omega != 0)) if self.n else False
+        #: (no-slip error after the forcing, -1 until asked; slip before it)
         self._slip = np.zeros(2)
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
-        self._stencil = None
         self._cap = -1
-        self._rigid = cfg.internal_mass == "rigid_body"
+        self._par = None
+        w = self.width
+        ny, nx = self.ny, self.nx
+        # the row bands (:func:`K.bin_markers`): list starts, band of each row, node
+        # ranges; per cell a band-local node id and a mark (0 between steps)
+        self._bls = np.zeros(K.BANDS + 1, np.int64)
+        self._brow = np.zeros(ny, np.int64)
+        self._breg = np.zeros((2, K.BANDS + 1), np.int64)
+        self._ids = np.zeros(nx * ny, np.int32)
+        self._m8 = np.zeros(nx * ny, np.uint8)
+        self._poff = np.zeros(self.n + 1, np.int64)
+        self._counts = np.zeros(3, np.int64)
+        # the lattice state (rows 0-5), the previous step's velocities (6-8, internal
+        # mass) and the internal-mass terms (9-11)
+        self._lp = np.zeros((12, self.n))
+        st = self.st
+        self._ints = np.array([nx, ny, st.nya, st.nxa, int(self.periodic[0]),
+                               int(self.periodic[1]), w, int(self._rigid), int(self._static),
+                               K.MODE_OVERRIDE if self.override else K.MODE_FIELD,
+                               cfg.iterations], np.int64)
         if self.n:
             lp = self.lattice_particles()
+            self._lp[6] = lp[2]
+            self._lp[7] = lp[3]
+            self._lp[8] = lp[4]
             self._buffers(int(K.marker_count(np.maximum(lp[5] - cfg.retraction, 0.5),
                                              cfg.marker_spacing)))
-            # the previous step's velocities (internal mass), the lattice state and
-            # the slip of the fused path
-            self._uprev_a = np.array([lp[2], lp[3], lp[4]], dtype=np.float64)
-            self._lpa = np.empty((6, self.n))
-            self._imass = np.zeros((3, self.n))
-            self._counts = np.zeros(2, np.int64)
             rho_f = float(sim.scene.components["fluid"][1].density)
             light = (self.p.flag == FREE) & (self.p.density < LIGHT_WARN * rho_f)
             if self.has_dem and cfg.internal_mass == "rigid_body" and light.any():
@@ -124,6 +146,16 @@ class Ib(CouplingBase):
                 warnings.warn(mdf, stacklevel=2)
         sim.fields.provide("ib_force", self._ib_force)
 
+    @property
+    def nu(self) -> int:
+        """Support nodes of the last step."""
+        return int(self._counts[1])
+
+    @property
+    def unodes(self):
+        """The support nodes' cells (flat ``y * nx + x``, sorted) of the last step."""
+        return self._un[:self.nu] if self._cap > 0 else np.empty(0, np.int64)
+
     def _ib_force(self):
         """``(ny, nx, 2)`` SI force density [N/m^3] the last step spread onto its
         support nodes (either spreading: the node forces of the direct forcing,
@@ -131,9 +163,9 @@ class Ib(CouplingBase):
         out = np.zeros((self.ny * self.nx, 2))
         nu = self.nu
         if nu:
-            c = self.unodes[:nu]
-            out[c, 0] = self._node[3, :nu]
-            out[c, 1] = self._node[4, :nu]
+            c = self._un[:nu]
+            out[c, 0] = self._nd[:nu, K.N_FX]
+            out[c, 1] = self._nd[:nu, K.N_FY]
         # a lattice force per cell is N/m per unit depth over the cell area dx^2
         out *= self.units.force_per_depth_to_si(1.0) / self.units.dx ** 2
         return out.reshape(self.ny, self.nx, 2)
@@ -144,13 +176,11 @@ class Ib(CouplingBase):
         (lattice units; the last step's, computed when first asked: the override
         path leaves it to K.noslip_after, from the arrays of that step)."""
         if self._slip[0] < 0.0:
-            par = self.fluid.par
-            mk = self._mka
-            self._slip[0] = K.noslip_after(self._st[0], self._st[1], self._nm, self.width ** 2,
-                                           self._nu, self._node[0], self._node[1],
-                                           self._node[2], float(par[P_GX]), float(par[P_GY]),
-                                           float(par[P_SHIFT]), mk[2], mk[3], self._node[3],
-                                           self._node[4])
+            if self._fast is None:
+                self._fast = self._fast_args()
+            g = self._fast[0]
+            self._slip[0] = K.noslip_after(self._mks, self._nd, g[5], self._lp, self._ints,
+                                           g[8])
         return float(self._slip[0])
 
     @property
@@ -186,102 +216,53 @@ class Ib(CouplingBase):
         nm = nm + nm // 4 + 8
         S = self.width * self.width
         self._cap = nm
-        # markers: x, y, u, v, dV (rows) and owners; support nodes: rho, jx, jy, fx, fy;
-        # marker forces: Fx, Fy
-        self._mka = np.empty((5, nm))
-        self._mp = np.empty(nm, np.int64)
-        self._mk = tuple(self._mka) + (self._mp,)
-        self._st = (np.empty((nm, S), np.int64), np.empty((nm, S)))
-        # two node lists: with a force field, the previous step's nodes are cleared
-        # after the new ones are known
-        self._un = (np.empty(nm * S, np.int64), np.empty(nm * S, np.int64))
-        self._node = np.empty((5, nm * S))
-        self._marker = np.empty((2, nm))
-        self._work = tuple(self._node) + tuple(self._marker)
-        self._nm = self._nu = 0          # the fused path's markers and nodes (fixed particles)
-        self._fast = None
+        # markers: rows x, y, u, v, dV; owners; records (weights, forces); stencil
+        # nodes (S) and first row, column
+        self._mks = (np.empty((5, nm)), np.empty(nm, np.int64),
+                     np.zeros((nm, K.M_COLS)), np.empty((nm, S + 2), np.int32))
+        # the markers of each band (a marker is in at most ``width``) and the
+        # bands' cells (at most S per entry, one spare per band: K.band_nodes)
+        self._bl = np.empty(nm * self.width, np.int64)
+        self._tmp = np.empty(nm * self.width * S + self._bls.shape[0], np.int64)
+        # support nodes (at most S per marker, at most one per cell): cells,
+        # columns N_*, and for the override path the status and, for nodes next to
+        # a wall, write slots, wall terms and gathered populations
+        nn = min(nm * S, self.nx * self.ny)
+        self._un = np.empty(nn, np.int64)
+        self._nd = np.zeros((nn, K.N_COLS))
+        self._status = np.empty(nn, np.int8)
         if self.override:
-            self._wr = np.empty((nm * S, 9), np.int64)
-            self._corr = np.empty((nm * S, 9))
-            self._status = np.empty(nm * S, np.int8)
-            self._buf = np.empty((nm * S, 9))
-        self._stencil = None
-
-    def _geometry(self, lp):
-        X, Y, U, V, W, R = lp
-        th = self.p.theta
-        rm = np.maximum(R - self.config.retraction, 0.5)
-        nm = K.markers_into(X, Y, th, rm, U, V, W, self.config.marker_spacing, *self._mk)
-        if nm < 0:
-            self._buffers(-nm)
-            return self._geometry(lp)
-        mx, my, ud, vd, dv, mp = (a[:nm] for a in self._mk)
-        st_node, st_w = (a[:nm] for a in self._st)
-        unodes = self._un[0] if self.unodes is not self._un[0] else self._un[1]
-        nu = K.stencils(mx, my, nm, self.width, self.nx, self.ny, self.periodic[0],
-                        self.periodic[1], self.mark, unodes, st_node, st_w)
-        return mx, my, ud, vd, dv, mp, st_node, st_w, unodes, nu
-
-    # -- the two phases -----------------------------------------------------------
-    def _geometry_override(self, p) -> None:
-        """``spreading: override``: the geometry phase in one kernel call (markers,
-        stencils, node status, internal mass); the direct forcing runs after the
-        fluid step, from the fluid's result (:meth:`run_post_fluid`). The
-        arguments of both kernel calls are built once per parity (``_fast``) and
-        stay valid until a buffer is replaced."""
-        nm, nu, res = K.geometry_override(*self._prepare_override(p))
-        if res == 1:                      # more markers than the arrays hold: grow, redo
-            self._buffers(-nm)
-            return self._geometry_override(p)
-        self._nm = nm
-        self._nu = self.nu = nu
-        if res <= K.ERR_ZOU_HE:
-            self._zou_he(self._un[0], res)
-        self._post = self._fast[2 + p]
-
-    def _prepare_override(self, p):
-        """The arguments of the geometry call of parity ``p``, with a kept (fixed)
-        marker set's counts written in."""
-        f = self._fast
-        if f is None:
-            f = self._fast = self._fast_args()
-        a = f[p]
-        if not a[21]:
-            # remark false: a fixed marker set is kept, made at the first call
-            # (remark there) and passed on with its counts
-            a = a[:21] + (not self._nm,) + a[22:27] + (self._nm,) + a[28:30] + (
-                self._nu,) + a[31:]
-        return a
+            self._wall = (np.empty((nn, 9), np.int64), np.empty((nn, 9)), np.empty((nn, 9)))
+        else:
+            self._wall = (np.empty((0, 9), np.int64), np.empty((0, 9)), np.empty((0, 9)))
+        self._counts[:] = 0             # a kept marker set is made again
+        self._fast = None
 
     def _fast_args(self):
-        """The arguments of geometry_override and post_override for parity 0 and 1
-        (the post call's force arrays are ``self.force``, ``self.torque``, kept
-        from step to step; markers and nodes counts travel in ``_counts``)."""
+        """The arguments of ``K.geometry`` and ``K.post_override`` (parity apart):
+        valid until a buffer, the history or the fluid's ``par`` is replaced."""
         st = self.st
         pa, u, cfg = self.p, self.units, self.config
-        self.unodes = un = self._un[0]
+        self._par = par = self.fluid.par
         fl = self.fluid.f.reshape(-1)
-        # a fixed marker set is kept (a spinning disk's markers turn with theta):
-        # remark False is replaced per step by "no markers yet"
-        remark = not (self.static and not np.any(pa.omega != 0))
-        fsi, tsi = self.si_factors()
-        par = self.fluid.par
-        forcing = st.forcing
-        geo = [(q, st.nx, st.ny, st.kind, st.rd, st.wr, st.corr, st.zh_type, self.periodic[0],
-                self.periodic[1], pa.x, pa.y, pa.theta, pa.vx, pa.vy, pa.omega, pa.radius,
-                1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, remark, cfg.retraction,
-                cfg.marker_spacing, self.width, self._mka, self._mp, 0, self.mark, un, 0,
-                self._st[0], self._st[1], self._wr, self._corr, self._status, fl, self._buf,
-                self._node, self._rigid, self._uprev_a, self._imass, self._counts)
-               for q in (0, 1)]
-        post = [(fl, self._buf, self._wr, self._corr, self._status, self._counts, un, q,
-                 st.nx, st.ny, st.nya, st.nxa, self._node, par, forcing, self.par_guo,
-                 st.relax, self._st[0], self._st[1], self.width, self._mka, self._mp,
-                 self._marker, cfg.iterations, self._lpa, self.periodic[0], self.periodic[1],
-                 self._rigid, self._imass, self.force, self.torque, self._slip, fsi, tsi,
-                 pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
-                for q in (0, 1)]
-        return (geo[0], geo[1], post[0], post[1])
+        field = self.field if self.field is not None else np.zeros((2, 1, 1), fl.dtype)
+        fluid = (fl, st.kind, st.rd, st.wr, st.corr, st.zh_type, field)
+        parts = (pa.x, pa.y, pa.theta, pa.vx, pa.vy, pa.omega, pa.radius)
+        sc = np.array([1.0 / u.dx, u.dt / u.dx, u.dt, cfg.retraction, cfg.marker_spacing,
+                       float(par[P_GX]), float(par[P_GY]), float(par[P_SHIFT])])
+        lists = (self._bls, self._bl, self._brow, self._breg, self._ids, self._poff,
+                 self._counts, self._m8, self._tmp)
+        nodes = (self._un, self._nd, self._status) + self._wall
+        forces = (self.force, self.torque, self._slip) if self.override else (
+            self._F, self._T, self._slip)
+        pars = (par, self.par_guo if self.override else par, st.forcing, st.relax)
+        geo = (parts, sc, self._ints, self._lp, self._mks, lists, nodes, fluid, forces, pars)
+        post = None
+        if self.override:
+            fsi, tsi = self.si_factors()
+            pub = (fsi, tsi, pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
+            post = (self._mks, nodes, lists, self._ints, fluid, pars, forces, pub)
+        return geo, post
 
     def _zou_he(self, unodes, res):
         c = int(unodes[K.ERR_ZOU_HE - res])
@@ -294,61 +275,22 @@ class Ib(CouplingBase):
         self._parity = p = self.fluid.parity
         if not self.n:
             return
-        if self.override:
-            self._geometry_override(p)
-            return
-        # spreading: force_field, the same steps as separate calls
-        self._lp = lp = self.lattice_particles()
-        X, Y, U, V, W, R = lp
-        # a fixed marker set is kept (a spinning disk's markers turn with theta)
-        cache = self.static and not np.any(self.p.omega != 0)
-        if cache and self._stencil is not None:
-            geo = self._stencil
-        else:
-            geo = self._geometry(lp)
-            if cache:
-                self._stencil = geo
-        mx, my, ud, vd, dv, mp, st_node, st_w, unodes, nu = geo
-        st = self.st
-        rho, jx, jy, fxn, fyn, Fx, Fy = self._work
-        res = K.gather_moments(self.fluid.f.reshape(-1), p, unodes, nu, st.nx, st.ny, st.nya,
-                               st.nxa, st.kind, st.rd, st.wr, st.zh_type, rho, jx, jy)
+        if self._fast is None or self.fluid.par is not self._par:
+            self._fast = self._fast_args()
+        res = K.geometry(p, *self._fast[0])
+        if res == 1:                      # more markers than the arrays hold: grow, redo
+            self._buffers(-int(self._counts[0]))
+            return self.run_geometry(sim)
         if res <= K.ERR_ZOU_HE:
-            self._zou_he(unodes, res)
-        par = self.fluid.par
-        nm = mx.size
-        err, slip0 = K.direct_forcing(st_node, st_w, nm, self.width ** 2, nu, rho, jx, jy,
-                                      float(par[P_GX]), float(par[P_GY]), float(par[P_SHIFT]),
-                                      ud, vd, dv, self.config.iterations, fxn, fyn, Fx, Fy,
-                                      True)
-        self._slip[0] = err
-        self._slip[1] = slip0
-        K.clear_field(self.field, self.unodes, self.nu, self.nx)
-        K.set_field(self.field, unodes, nu, fxn, fyn, self.nx)
-        self.unodes, self.nu = unodes, nu
-        F = self._F
-        T = self._T
-        F[:] = 0.0
-        T[:] = 0.0
-        K.reactions(st_node, st_w, nm, self.width ** 2, mp, mx, my, X, Y, Fx, Fy, dv, self.nx,
-                    self.ny, self.periodic[0], self.periodic[1], F, T)
-        if self._rigid:
-            u0, v0, w0 = self._uprev_a
-            area = math.pi * R * R
-            F[:, 0] += area * (U - u0)
-            F[:, 1] += area * (V - v0)
-            T += 0.5 * area * R * R * (W - w0)
-        self._uprev_a[0] = U
-        self._uprev_a[1] = V
-        self._uprev_a[2] = W
+            self._zou_he(self._un, res)
 
     def run_post_fluid(self, sim) -> None:
-        self.check_parity()
+        p = self.check_parity()
         if not self.n:
             return
         if self.override:
             # it also counts the step and its history row
-            if K.post_override(*self._post):
+            if K.post_override(p, *self._fast[1]):
                 self.grow_history()
         else:
             self.publish(sim, self._F, self._T)
@@ -373,13 +315,14 @@ class Ib(CouplingBase):
     def checkpoint_state(self, sim) -> dict:
         out = super().checkpoint_state(sim)
         if self.n:
-            out.update(u_prev=self._uprev_a[0].copy(), v_prev=self._uprev_a[1].copy(),
-                       w_prev=self._uprev_a[2].copy())
+            out.update(u_prev=self._lp[6].copy(), v_prev=self._lp[7].copy(),
+                       w_prev=self._lp[8].copy())
         return out
 
     def restore_state(self, sim, state) -> None:
         super().restore_state(sim, state)
         if self.n:
-            self._uprev_a = np.array([state[k] for k in ("u_prev", "v_prev", "w_prev")],
-                                     dtype=np.float64)
-            self._nm = 0                 # markers of the restored positions
+            # in place: the prebuilt kernel arguments hold these arrays
+            for r, k in zip((6, 7, 8), ("u_prev", "v_prev", "w_prev")):
+                self._lp[r] = np.asarray(state[k], dtype=np.float64)
+            self._counts[:] = 0          # markers of the restored positions

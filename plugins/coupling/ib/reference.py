@@ -29,6 +29,44 @@ def markers_reference(X, Y, TH, R, U, V, W, spacing):
             2.0 * np.pi * r / counts[mp], mp)
 
 
+def support_reference(mx, my, width, nx, ny, px, py):
+    """NumPy twin of the support of the markers (kernels.build_nodes and the weights
+    of kernels.band_nodes): each marker's ``width^2`` stencil points, row by row
+    from ``(i0, j0) = floor((x, y) - 1/2 - width/2) + 1``, as flat cells ``(nm,
+    width^2)`` (-1 where a wall cuts one; wrapped on periodic axes) with their
+    weights ``phi_x phi_y``; the support nodes (the distinct cells, sorted); the
+    sum of each marker's weights inside the domain."""
+    kernel = {2: "peskin2", 3: "peskin3", 4: "peskin4"}[width]
+    i0 = np.floor(mx - 0.5 - 0.5 * width).astype(np.int64) + 1
+    j0 = np.floor(my - 0.5 - 0.5 * width).astype(np.int64) + 1
+    off = np.arange(width)
+    ii = i0[:, None] + off[None, :]
+    jj = j0[:, None] + off[None, :]
+    wx = phi_reference(ii + 0.5 - mx[:, None], kernel)
+    wy = phi_reference(jj + 0.5 - my[:, None], kernel)
+    iw = ii % nx if px else np.where((ii >= 0) & (ii < nx), ii, -1)
+    jw = jj % ny if py else np.where((jj >= 0) & (jj < ny), jj, -1)
+    cut = (jw[:, :, None] < 0) | (iw[:, None, :] < 0)
+    cells = np.where(cut, -1, jw[:, :, None] * nx + iw[:, None, :]).reshape(mx.size, -1)
+    w = (wy[:, :, None] * wx[:, None, :]).reshape(mx.size, -1)
+    tot = np.where(cells >= 0, w, 0.0).sum(axis=1)
+    return cells, w, np.unique(cells[cells >= 0]), tot
+
+
+def spread_reference(cells, w, a, b, nodes):
+    """NumPy twin of kernels.spread: ``f_node = sum_k sum_s w[k, s] (a_k, b_k)`` on
+    the support nodes ``nodes`` (sorted cells) from the stencils of
+    :func:`support_reference`, accumulated in the order of the serial scatter
+    (``np.add.at``: marker by marker, stencil point by stencil point)."""
+    idx = np.searchsorted(nodes, cells)
+    ok = cells >= 0
+    fx = np.zeros(nodes.size)
+    fy = np.zeros(nodes.size)
+    np.add.at(fx, idx[ok], (w * a[:, None])[ok])
+    np.add.at(fy, idx[ok], (w * b[:, None])[ok])
+    return fx, fy
+
+
 def phi_reference(r, kernel):
     a = np.abs(np.asarray(r, dtype=np.float64))
     if kernel == "peskin2":
