@@ -1,16 +1,18 @@
 """The ``mbb`` coupling component: solid nodes -> links -> gather with bounce-back.
 
 Physics in ``kernels.py`` (NumPy twin in ``reference.py``), the gather /
-override mechanism in ``..common``. Per step:
+override mechanism in ``..common``. Per step, each phase one parallel kernel
+(threads over grid rows for the marking, over particles for the rest; the
+same results to the bit with any number of threads):
 
 * ``run_geometry``: the solid nodes of the particles' current positions;
-  nodes covered since the previous step give their momentum to the particle,
-  uncovered ones get their refill populations (gathered into a buffer).
-* ``run_post_fluid``: refilled nodes collide as the fluid does, solid nodes
-  with a link get the equilibrium at the particle velocity (deeper ones are
-  left alone: nothing they hold reaches the fluid), then every link fluid ->
-  solid node is closed by bounce-back with its momentum exchange; forces to
-  ``sim.particles`` in SI.
+  each particle lists its covered nodes (their momentum goes to it), its solid
+  nodes with a link and its uncovered nodes, whose refill populations it
+  writes into their read slots (the fluid's sweep collides them).
+* ``run_post_fluid``: the listed solid nodes get the equilibrium at the
+  particle velocity (deeper ones are left alone: nothing they hold reaches the
+  fluid), then every link fluid -> solid node is closed by bounce-back with its
+  momentum exchange; forces to ``sim.particles`` in SI.
 """
 from __future__ import annotations
 
@@ -23,6 +25,10 @@ from lbdem.lbm import P_GX, P_GY
 from ..common import CouplingBase, CouplingError, count_entry
 from . import kernels as K
 from .config import MbbConfig
+
+
+#: steps between two refreshes of the particles' visiting order
+SORT_EVERY = 64
 
 
 class Mbb(CouplingBase):
@@ -42,12 +48,13 @@ class Mbb(CouplingBase):
         super().setup(sim)
         cfg = self.config
         self.st = self.fluid.coupling_state()
+        #: the fluid's cell kinds, one byte a cell (K.flag_map)
+        self._kflag = K.flag_map(self.st.kind, self.st.zh_type)
         self.interp = K.INTERPOLATIONS[cfg.links]
         self.refill = K.REFILLS[cfg.refill]
         self.galilean = cfg.momentum_exchange == "galilean"
         ncell = self.nx * self.ny
         self.own = [np.zeros(ncell, np.int32), np.zeros(ncell, np.int32)]
-        self.mark = np.full(ncell, -1, np.int32)
         #: (solid nodes of geometry 0, of geometry 1, nodes listed, current solid
         #: nodes listed, links): written by the kernels (see K.geometry_step)
         self._counts = np.zeros(5, np.int64)
@@ -55,18 +62,22 @@ class Mbb(CouplingBase):
         #: the per-step calls, prebuilt for each (parity, previous geometry)
         self._calls = None
         self.a = 0                       # index of the previous geometry
-        self.nodes_cap = 0
-        self.links = 0
+        self.b = 0
         if self.n:
             lp = self.lattice_particles()
-            cap = int(np.sum((2 * lp[5] + 3) ** 2)) + 16
-            self.solid = [np.empty(cap, np.int64), np.empty(cap, np.int64)]
-            self.rim = [np.empty(cap, np.int8), np.empty(cap, np.int8)]
-            # the lattice state of the step (rows 0-5, common.lattice_into) and the
-            # previous step's lattice velocities (rows 6-8; K.geometry_step)
-            self._lpa = np.empty((9, self.n))
+            # the lattice state of the step (rows 0-5, common.lattice_into), the
+            # previous step's lattice velocities (rows 6-8) and the positions each
+            # geometry was marked at (rows 9-10: geometry 0, 11-12: geometry 1;
+            # K.geometry_step)
+            self._lpa = np.zeros((13, self.n))
             self._lpa[2:5] = lp[2:5]
-            self._mark(0, lp)
+            self._lpa[9:13] = np.concatenate([lp[0:2], lp[0:2]])
+            self._mark(0, lp[0], lp[1], lp[5])
+            # the node lists, one segment per particle (K.geometry_step): the
+            # current nodes with their types, the refilled ones, the counts (listed,
+            # refilled, links) and the error slot of each particle
+            self._lists = None
+            self._alloc(int(sum(K.box_capacity(r) for r in lp[5])))
         #: the fluid's mass before the first step (:meth:`fluid_mass`), taken then:
         #: a scene or test may set the fluid's initial state after the set-up
         self.mass0 = None
@@ -84,23 +95,75 @@ class Mbb(CouplingBase):
     ncur = count_entry(3, "current solid nodes listed (the first of the nodes)")
     links = count_entry(4, "links closed in the last step")
 
-    def _mark(self, b, lp):
-        own, cells = self.own[b], self.solid[b]
-        K.clear_own(cells, self.nsolid[b], own)
-        X, Y, U, V, W, R = lp
-        self.nsolid[b] = K.mark_solid(X, Y, R, self.nx, self.ny, self.periodic[0],
-                                      self.periodic[1], own, cells, self.rim[b])
+    def _mark(self, b, X, Y, R):
+        """Geometry ``b`` moved to the lattice positions ``X, Y`` (radii ``R``)
+        from those it was marked at (the kernel of the step)."""
+        lpa = self._lpa
+        self.nsolid[b] = K.remark_geometry(lpa[9 + 2 * b], lpa[10 + 2 * b], X, Y, R, self.nx,
+                                           self.ny, self.periodic[0], self.periodic[1],
+                                           self.own[b])
+        lpa[9 + 2 * b] = X
+        lpa[10 + 2 * b] = Y
 
     def _alloc(self, m):
-        if m <= self.nodes_cap:
-            return
+        """Node lists of ``m`` entries in all (the particles' segments)."""
         cap = m + m // 4 + 16
-        self.nodes_cap = cap
-        self.nodes = np.empty(cap, np.int64)
-        self.ntype = np.empty(cap, np.int8)
-        self.buf = np.empty((cap, 9))
-        self.wr = np.empty((cap, 9), np.int64)
-        self.corr = np.empty((cap, 9))
+        n = self.n
+        self._lists = (np.zeros(n + 1, np.int64), np.empty(cap, np.int64),
+                       np.empty(cap, np.int8), np.empty(cap, np.int64),
+                       np.empty(cap, np.int64), np.zeros((n, 3), np.int64),
+                       np.zeros(n, np.int64), np.arange(n, dtype=np.int64))
+        self._sort_particles()
+        self._calls = None
+
+    def _sort_particles(self):
+        """The order the kernels visit the particles in (``order`` of the lists):
+        by strips of rows, then along x, so that successive particles touch nearby
+        memory. Any order gives the same results (each particle's sums are made by
+        one thread in its own fixed order); this one is refreshed every
+        ``SORT_EVERY`` steps."""
+        lp = self.lattice_particles()
+        strip = np.floor(lp[1] / max(4.0, 2.0 * float(lp[5].max()))).astype(np.int64)
+        self._lists[7][:] = np.lexsort((lp[0], strip))
+        self._sorted_at = self.steps
+
+    # -- the step's node lists, compact (tests, diagnostics) ------------------------
+    def _segments(self, which):
+        """Per particle, the listed current nodes (flat cell indices, ``which``
+        0), their types (1) or the refilled nodes (2) of the last step."""
+        seg, cur, ctype, _, ref, cnt = self._lists[:6]
+        out = []
+        for p in range(self.n):
+            k0 = seg[p]
+            if which == 2:
+                out.append(ref[k0:k0 + cnt[p, 1]])
+                continue
+            k1 = k0 + cnt[p, 0]
+            if which == 1:
+                out.append(ctype[k0:k1] & 15)
+            else:       # packed (y << 32) | x
+                out.append((cur[k0:k1] >> 32) * self.nx + (cur[k0:k1] & 0xFFFFFFFF))
+        return out
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """The nodes the last step overrode, compact (flat cell indices): its
+        current solid nodes listed (``nodes[:ncur]``: the newly covered ones and
+        those with a link), particle by particle, then the nodes it refilled
+        (``nodes[ncur:nn]``)."""
+        if not self.n:
+            return np.zeros(0, np.int64)
+        return np.concatenate(self._segments(0) + self._segments(2))
+
+    @property
+    def ntype(self) -> np.ndarray:
+        """The type of each of :attr:`nodes` (``K.T_COVERED``, ``K.T_SOLID``,
+        ``K.T_REFILL``)."""
+        if not self.n:
+            return np.zeros(0, np.int8)
+        refs = self._segments(2)
+        return np.concatenate(self._segments(1)
+                              + [np.full(r.size, K.T_REFILL, np.int8) for r in refs])
 
     # -- the two phases -----------------------------------------------------------
     def run_geometry(self, sim) -> None:
@@ -110,12 +173,10 @@ class Mbb(CouplingBase):
         if self.mass0 is None:
             self.mass0 = self.fluid_mass()
         a = self.a
-        b = a if self.static else 1 - a
-        self.b = b
-        # room for every node a step can list: the solid nodes of both geometries
-        # (the current ones bounded by the boxes of the particles, as in setup)
-        self._alloc(self.nsolid[a] + self.solid[b].size + 16)
+        self.b = a if self.static else 1 - a
         self.history_row()              # grown here when full: post_step writes the row
+        if self.steps - self._sorted_at >= SORT_EVERY:
+            self._sort_particles()
         self._geo, self._post = self._calls_for(p, a)
         self._geometry_call()
 
@@ -123,8 +184,13 @@ class Mbb(CouplingBase):
         """The geometry call of the step (prepared by :meth:`run_geometry`)."""
         fn, args = self._geo
         res = fn(*args)
+        if res == K.ERR_GROW:           # the radii grew: longer lists, and again
+            self._alloc(int(self._lists[0][-1]))
+            self._geo, self._post = self._calls_for(self._parity, self.a)
+            fn, args = self._geo
+            res = fn(*args)
         if res <= K.ERR_ZOU_HE:
-            c = int(self.nodes[K.ERR_ZOU_HE - res])
+            c = int(K.ERR_ZOU_HE - res)
             raise CouplingError(
                 f"a particle reaches cell (i={c % self.nx}, j={c // self.nx}), a Zou-He node of "
                 "an open face: the mbb coupling cannot override it; keep particles at least "
@@ -134,17 +200,15 @@ class Mbb(CouplingBase):
         """``(geometry call, post call)`` for parity ``p`` and previous geometry
         ``a``, each ``(function, arguments)``, built once and rebuilt when a
         buffer, the history or the fluid's parameters are replaced. The force
-        arrays are the published ones (zeroed by geometry_step, complete after
+        arrays are the published ones (written by geometry_step, complete after
         post_step: nothing reads them in between). Prepared in the geometry
         phase: after the fluid sweep every Python object is out of the cache."""
         c = self._calls
-        fl = self.fluid
-        if (c is None or c[0] is not self.nodes or c[1] is not self._hist_arg
-                or c[2] is not fl.par):
-            c = self._calls = (self.nodes, self._hist_arg, fl.par, {})
-        calls = c[3].get((p, a))
+        if c is None or c[0] is not self._lists or c[1] is not self._hist_arg:
+            c = self._calls = (self._lists, self._hist_arg, {})
+        calls = c[2].get((p, a))
         if calls is None:
-            calls = c[3][(p, a)] = self._build_calls(p, a)
+            calls = c[2][(p, a)] = self._build_calls(p, a)
         return calls
 
     def _build_calls(self, p, a):
@@ -152,19 +216,16 @@ class Mbb(CouplingBase):
         st = self.st
         pa, u = self.p, self.units
         flat = self.fluid.f.reshape(-1)
-        F = self.force
-        T = self.torque
-        geo = (flat, p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr, st.corr,
-               st.zh_type, self.periodic[0], self.periodic[1], pa.x, pa.y, pa.vx, pa.vy,
-               pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt, self._lpa, not self.static,
-               self.own[a], self.solid[a], self.own[b], self.solid[b], self.rim[b],
-               self._counts, a, b, self.nodes, self.ntype, self.refill, self.buf, self.wr,
-               self.corr, F, T)
-        post = (flat, p, st.nx, st.ny, st.nya, st.nxa, st.kind, st.rd, st.wr, st.corr,
-                self.periodic[0], self.periodic[1], self.nodes, self.ntype, self._counts,
-                self.buf, self.wr, self.corr, self.own[b], self._lpa, self.fluid.par,
-                st.relax, st.forcing, self.interp, self.galilean, F, T, *self.si_factors(),
-                pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
+        grid = (st.nx, st.ny, st.nya, st.nxa, self.periodic[0], self.periodic[1])
+        tab = (st.kind, st.rd, st.wr, st.corr, st.zh_type, self._kflag)
+        part = (pa.x, pa.y, pa.vx, pa.vy, pa.omega, pa.radius, 1.0 / u.dx, u.dt / u.dx, u.dt)
+        geo = (flat, p, grid, tab, part, self._lpa,
+               (self.own[a], self.own[b]), self._counts,
+               self._lists, (a, b, not self.static, self.refill), self.force, self.torque)
+        fsi, tsi = self.si_factors()
+        pub = (fsi, tsi, pa.hfx, pa.hfy, pa.htorque, self._hist_arg, self._hk)
+        post = (flat, p, grid, tab, self._lpa, self.own[b], self._lists,
+                (self.interp, self.galilean), self.force, self.torque, pub, self._counts)
         return (K.geometry_step, geo), (K.post_step, post)
 
     def run_post_fluid(self, sim) -> None:
@@ -213,23 +274,26 @@ class Mbb(CouplingBase):
             out["fluid_mass_drift"] = (self.fluid_mass() - self.mass0) / self.mass0
         return out
 
-
     def checkpoint_state(self, sim) -> dict:
         """With the lattice velocities of the last step made (the links' wall
-        velocity of the next step is their mean with the next ones) and the
-        fluid's mass before the first step (``fluid_mass_drift``)."""
+        velocity of the next step is their mean with the next ones), the lattice
+        positions its geometry was marked at (the next step's previous geometry:
+        its covered and uncovered nodes) and the fluid's mass before the first
+        step (``fluid_mass_drift``)."""
         state = super().checkpoint_state(sim)
         if self.n:
             state["lattice_velocity"] = self._lpa[2:5].copy()
+            state["geometry_position"] = self._lpa[9 + 2 * self.a:11 + 2 * self.a].copy()
             if self.mass0 is not None:
                 state["mass0"] = np.float64(self.mass0)
         return state
 
     def restore_state(self, sim, state) -> None:
         super().restore_state(sim, state)
-        if self.n:     # the restored positions are the previous geometry
+        if self.n:     # the previous geometry: where the last step marked it
             lp = self.lattice_particles()
-            self._mark(self.a, lp)
+            X, Y = state.get("geometry_position", lp[0:2])
+            self._mark(self.a, np.array(X, np.float64), np.array(Y, np.float64), lp[5])
             self._lpa[2:5] = state.get("lattice_velocity", lp[2:5])
             if "mass0" in state:
                 self.mass0 = float(state["mass0"])
