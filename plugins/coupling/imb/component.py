@@ -86,10 +86,14 @@ class Imb(CouplingBase):
         self.sent = np.zeros((ncell, K.SLOTS), np.int32)
         self.ucell = np.zeros(0, np.int64)
         self.counts = np.zeros(6, np.int64)
-        self.rowtab = np.zeros((self.ny + 1, 2), np.int64)
-        self.rowB = np.zeros(self.ny + 1)
-        self.runs = np.zeros((0, 3), np.int64)
+        #: dense per-cell fields of the band sweep (kernels.D_* rows)
+        self.psm = np.zeros((6, ncell))
+        self.multi = np.zeros(0, np.int64)
+        self.bcell = np.zeros(0)
         self.spec = np.zeros(0, np.int64)
+        self.runs = np.zeros((0, 3), np.int64)
+        self._band = np.zeros(2, np.int64)
+        self._bspec = 0.0
         self.gbuf = np.zeros((0, 9))
         self.fe = np.zeros((0, 3))
         self.ip = np.zeros(K.N_IP, np.int64)
@@ -99,6 +103,8 @@ class Imb(CouplingBase):
                                                     K.FORCES[cfg.force],
                                                     K.WEIGHTINGS[cfg.weighting])
         self.ip[[K.I_RELAX, K.I_FORCING]] = (st.relax, st.forcing)
+        #: the band sweep of the fluid's forcing (picked once)
+        self._sweep = K.BAND_SWEEPS[int(st.forcing)]
         #: particles in lattice units, (6, n): x, y, vx, vy, omega, radius
         self.lp = np.zeros((6, self.n))
         #: list entries: cell, fraction, particle; each particle's entry range
@@ -108,8 +114,10 @@ class Imb(CouplingBase):
         self.first = np.zeros(self.n, np.int64)
         self.last = np.zeros(self.n, np.int64)
         self.m = 0
+        self._FT = np.zeros((self.n, 3))
         self._F = np.zeros((self.n, 2))
         self._T = np.zeros(self.n)
+        self._pB = np.zeros(self.n)
         self._warned_overflow = False
         self._mapped = False
         self._out_cells = None
@@ -215,15 +223,17 @@ class Imb(CouplingBase):
         return k
 
     def _map(self):
-        """Lists -> cell field, runs, special cells (:func:`K.map_field`)."""
+        """Lists -> cell field, dense fields, shared and special cells (:func:`K.map_field`)."""
         m = self.m = self._lists()
         self.ucell = _grown(self.ucell, m)
-        self.runs = _grown(self.runs, m)
+        self.multi = _grown(self.multi, m)
         self.spec = _grown(self.spec, m)
-        K.map_field(self.cells, m, self.nx, self.ordinary, (self.ns, self.sent, self.ucell),
-                    self.runs, self.spec, self.rowtab, self.counts)
-        self._mapped = True
         self.fe = _grown(self.fe, m)
+        K.map_field(self.cells, m, self.ordinary, (self.ns, self.sent, self.ucell),
+                    (self.multi, self.spec), (self.fracs, self.owner, self.fe), self.first,
+                    self.last, self.lp, self.ip, self.tau, self.psm, self.counts)
+        self._mapped = True
+        self.bcell = _grown(self.bcell, int(self.counts[K.C_NMULTI]))
         self.gbuf = _grown(self.gbuf, int(self.counts[K.C_NSPEC]))
         if self.counts[K.C_OVER] and not self._warned_overflow:
             self._warned_overflow = True
@@ -233,13 +243,26 @@ class Imb(CouplingBase):
                           stacklevel=2)
 
     def _take_over(self):
-        """The fluid leaves the covered bulk cells out of its next step."""
-        nr = int(self.counts[K.C_NRUNS])
-        want = int(self.counts[K.C_NU] - self.counts[K.C_NSPEC])
-        got = self.fluid.take_over_cells(self.runs, nr)
+        """The fluid leaves the bulk spans of the rows holding covered cells out
+        of its next step: the band sweep does them."""
+        y0 = int(self.counts[K.C_Y0])
+        y1 = y0 + int(self.counts[K.C_NROWS])
+        a = self.fluid.take_over_buffers(0)
+        spans, row_start = a[0], a[1]
+        s0, s1 = int(row_start[y0]), int(row_start[y1])
+        self._band[0], self._band[1] = s0, s1
+        self._spans = spans
+        k = s1 - s0
+        self.runs = _grown(self.runs, k)
+        band = spans[s0:s1]
+        self.runs[:k, 0] = band[:, 0]
+        self.runs[:k, 1] = band[:, 1]
+        self.runs[:k, 2] = band[:, 2] - 1
+        want = int(np.sum(band[:, 2] - band[:, 1]))
+        got = self.fluid.take_over_cells(self.runs, k)
         if got != want:
-            raise RuntimeError(f"imb: the fluid took over {got} of the {want} covered bulk "
-                               "cells (they must all be ordinary bulk cells)")
+            raise RuntimeError(f"imb: the fluid took over {got} of the {want} bulk cells of "
+                               "the rows holding particles")
 
     def run_geometry(self, sim) -> None:
         self._parity = p = self.fluid.parity
@@ -268,13 +291,22 @@ class Imb(CouplingBase):
         if not self.n:
             return
         self.ip[K.I_PARITY] = parity
-        cover = (self.ns, self.sent, self.runs, self.rowtab, self.spec, self.counts)
-        K.collide_covered(self.fluid.f.reshape(-1), cover, self.tables,
-                          (self.fracs, self.owner, self.fe), self.lp, self.ip, self.fluid.par,
-                          self.tau, self.gbuf, self.rowB)
+        fl = self.fluid.f.reshape(-1)
+        ent = (self.fracs, self.owner, self.fe)
+        par = self.fluid.par
+        self._sweep(fl, self.psm, self._spans, self._band, self.ip, par, self.tau)
+        nm = int(self.counts[K.C_NMULTI])
+        if nm:
+            K.collide_cells(fl, self.multi, nm, self.ns, self.sent, ent, self.lp, self.ip, par,
+                            self.tau, self.bcell)
+        self._bspec = K.collide_special(fl, self.ns, self.sent, self.spec,
+                                        int(self.counts[K.C_NSPEC]), self.tables, ent, self.lp,
+                                        self.ip, par, self.tau, self.gbuf)
         if self.counts[K.C_OVER]:
             K.clear_dropped(self.cells, self.m, self.ns, self.sent, self.fe)
-        K.reduce_forces(self.fe, self.first, self.last, self.lp, self._F, self._T)
+        K.reduce_forces(self.cells, ent, self.psm, self.first, self.last, self._FT, self._pB)
+        self._F[...] = self._FT[:, :2]
+        self._T[...] = self._FT[:, 2]
         self.publish(sim, self._F, self._T)
         self.move_prescribed(sim)
 
@@ -322,7 +354,8 @@ class Imb(CouplingBase):
         ``g * sum_cells (1 - B)`` (fully covered cells get none)."""
         par = self.fluid.par
         gx, gy = float(par[P_GX]), float(par[P_GY])
-        w = self.nx * self.ny - K.body_force_weight(self.rowB, int(self.counts[K.C_NROWS]))
+        w = self.nx * self.ny - K.body_force_weight(self._pB, self.bcell,
+                                                    int(self.counts[K.C_NMULTI]), self._bspec)
         return np.array([gx * w, gy * w])
 
     def describe(self):

@@ -94,9 +94,14 @@ SLOTS = 4
  I_FORCING) = range(12)
 N_IP = 12
 
-#: ``counts`` of :func:`map_field`: covered cells, row runs, other covered
-#: cells, entries beyond SLOTS (dropped), first row, rows
-(C_NU, C_NRUNS, C_NSPEC, C_OVER, C_Y0, C_NROWS) = range(6)
+#: ``counts`` of :func:`map_field`: covered cells, cells shared by several
+#: particles (the general path), other covered cells (next to a wall or on the
+#: border), entries beyond SLOTS (dropped), first row, rows
+(C_NU, C_NMULTI, C_NSPEC, C_OVER, C_Y0, C_NROWS) = range(6)
+#: rows of the dense per-cell fields ``psm`` (float64 (6, cells)): fraction
+#: (0 fluid, -1 a cell the band sweep leaves alone), the particle's velocity at
+#: the cell centre, 1 in the deep interior; the cell's force, written by the sweep
+(D_FRAC, D_US, D_VS, D_DEEP, D_FX, D_FY) = range(6)
 
 
 @njit(cache=True, inline="always")
@@ -151,11 +156,15 @@ def ordinary_mask(kind):
 
 
 @njit(cache=True)
-def _scatter(cells, m, nx, ns, sent, ucell, counts):
-    """Clear the previous step's cells, put every entry into the next free slot
-    of its cell (serial, entry order); returns the first and last row covered."""
+def _scatter(cells, m, nx, field, psm, counts):
+    """Clear the previous step's cells (``ns`` and the dense fraction), put
+    every entry into the next free slot of its cell (serial, entry order);
+    returns the first and last row covered."""
+    ns, sent, ucell = field
     for u in range(counts[C_NU]):
-        ns[ucell[u]] = 0
+        c = ucell[u]
+        ns[c] = 0
+        psm[D_FRAC, c] = 0.0
     nu = 0
     over = 0
     ylo = 1 << 62
@@ -179,91 +188,95 @@ def _scatter(cells, m, nx, ns, sent, ucell, counts):
     return ylo, yhi
 
 
-@njit(cache=True, parallel=True)
-def _row_counts(ns, ordinary, nx, ylo, nrows, rowtab):
-    """Per row: its runs of covered ordinary cells and its other covered cells
-    (``rowtab[r + 1]``). Branch-free: a run starts where a covered ordinary cell
-    follows one that is not (the branchy form cost ten times more)."""
-    for r in prange(nrows):
-        row = (ylo + r) * nx
-        nr = 0
-        nsp = 0
-        prev = 0
-        for x in range(nx):
-            c = row + x
-            cov = 1 if ns[c] != 0 else 0
-            cur = cov & ordinary[c]
-            nr += cur & (1 - prev)
-            nsp += cov - cur
-            prev = cur
-        rowtab[r + 1, 0] = nr
-        rowtab[r + 1, 1] = nsp
+@njit(cache=True)
+def _split(field, ordinary, fast, lists, counts):
+    """The covered cells the band sweep does not do, in ``lists = (multi,
+    spec)``: ordinary cells shared by several particles (all covered
+    ordinary cells when not ``fast``), and the cells that are not ordinary
+    (next to a wall or on the border)."""
+    ns, _, ucell = field
+    multi, spec = lists
+    nm = 0
+    nsp = 0
+    for u in range(counts[C_NU]):
+        c = ucell[u]
+        if ordinary[c] == 0:
+            spec[nsp] = c
+            nsp += 1
+        elif ns[c] > 1 or not fast:
+            multi[nm] = c
+            nm += 1
+    counts[C_NMULTI] = nm
+    counts[C_NSPEC] = nsp
 
 
 @njit(cache=True, parallel=True)
-def _row_fill(ns, ordinary, nx, ylo, nrows, rowtab, runs, spec):
-    """Per row: its runs ``(row, first, last column)``, by decreasing column
-    (the order in which the fluid's ``split_spans`` inserts them cheapest),
-    and its other covered cells, at the offsets of ``rowtab``."""
-    for r in prange(nrows):
-        y = ylo + r
-        row = y * nx
-        k = rowtab[r + 1, 0]
-        s = rowtab[r, 1]
-        x = 0
-        while x < nx:
-            c = row + x
-            if ns[c] == 0:
-                x += 1
+def _dense(cells, ns, ordinary, ent, first, last, lp, ip, tau, psm, fast):
+    """Parallel over particles: for each ordinary cell that one particle covers alone,
+    the dense fields the band sweep reads, ``psm[D_FRAC]`` (the fraction),
+    ``psm[D_US], psm[D_VS]`` (the particle's velocity at the cell centre) and
+    ``psm[D_DEEP]`` (1 in the deep interior), and into the entry's ``fe`` row
+    the cell's offset from the particle centre and its B (what
+    :func:`reduce_forces` needs); ``psm[D_FRAC] = -1`` marks the other covered
+    cells (the sweep leaves them to :func:`collide_cells`, which writes their
+    entries' forces into ``fe``)."""
+    fracs, owner, fe = ent
+    nx = ip[I_NX]
+    ny = ip[I_NY]
+    px = ip[I_PX] != 0
+    py = ip[I_PY] != 0
+    # the cell's row as (c + 1/2) / nx in floating point: never within rounding
+    # of an integer (c + 1/2 is a half-integer), and no integer division
+    inv_nx = 1.0 / nx
+    b1 = ip[I_WMODE] == WEIGHT_B1
+    a2 = tau - 0.5
+    for p in prange(first.shape[0]):
+        Xp = lp[0, p]
+        Yp = lp[1, p]
+        rr = lp[5, p] * lp[5, p]
+        for e in range(first[p], last[p]):
+            c = cells[e]
+            if ns[c] != 1 or ordinary[c] == 0 or not fast:
+                psm[D_FRAC, c] = -1.0
                 continue
-            if not ordinary[c]:
-                spec[s] = c
-                s += 1
-                x += 1
-                continue
-            start = x
-            while x < nx and ns[row + x] != 0 and ordinary[row + x]:
-                x += 1
-            k -= 1
-            runs[k, 0] = y
-            runs[k, 1] = start
-            runs[k, 2] = x - 1
+            y = int((c + 0.5) * inv_nx)
+            x = c - y * nx
+            dx, dy = offset_min_image(x + 0.5, y + 0.5, Xp, Yp, nx, ny, px, py)
+            eps = fracs[e]
+            psm[D_FRAC, c] = eps
+            psm[D_US, c] = lp[2, p] - lp[4, p] * dy
+            psm[D_VS, c] = lp[3, p] + lp[4, p] * dx
+            ax = abs(dx) + 1.5
+            ay = abs(dy) + 1.5
+            psm[D_DEEP, c] = 1.0 if (eps >= FULL and ax * ax + ay * ay <= rr) else 0.0
+            # for the reduction: the cell's offset (the torque's lever) and its B
+            fe[e, 0] = dx
+            fe[e, 1] = dy
+            fe[e, 2] = eps if b1 else eps * a2 / ((1.0 - eps) + a2)
 
 
 @njit(cache=True)
-def map_field(cells, m, nx, ordinary, field, runs, spec, rowtab, counts):
+def map_field(cells, m, ordinary, field, lists, ent, first, last, lp, ip, tau, psm, counts):
     """The covered cells of this step, from the list entries ``cells[:m]``.
 
     ``field = (ns, sent, ucell)``: first the cells of the previous step
     (``ucell[:counts[C_NU]]``) are cleared, then every entry e is put into
-    the next free slot of its cell (serial, in entry order) and the covered
-    cells listed in ``ucell`` (entries past ``SLOTS`` per cell are dropped and
-    counted). Then, parallel over the rows that hold covered cells: the row
-    runs of ordinary cells ``runs[k] = (row, first, last column)`` (inclusive;
-    each row's runs by decreasing column) and the other covered cells
-    ``spec`` (flat index). ``rowtab`` (rows + 1, 2): per row its first run and
-    first special cell. ``runs``, ``spec``: at least ``m`` rows. Sets
-    ``counts`` (C_* indices)."""
-    ns, sent, ucell = field
-    ylo, yhi = _scatter(cells, m, nx, ns, sent, ucell, counts)
+    the next free slot of its cell (serial, in entry order: the slot order,
+    and so every sum, is the same with any thread count) and the covered cells
+    listed in ``ucell`` (entries past ``SLOTS`` per cell are dropped and
+    counted). Then the lists of :func:`_split` and the dense fields of
+    :func:`_dense`. Sets ``counts`` (C_* indices: the rows ``C_Y0`` ..
+    ``C_Y0 + C_NROWS - 1`` hold every covered cell)."""
+    ylo, yhi = _scatter(cells, m, ip[I_NX], field, psm, counts)
+    fast = ip[I_FMODE] == FORCE_STANDARD and ip[I_OP] != OP_SUPERPOSITION
+    _split(field, ordinary, fast, lists, counts)
     if counts[C_NU] == 0:
-        counts[C_NRUNS] = 0
-        counts[C_NSPEC] = 0
         counts[C_Y0] = 0
         counts[C_NROWS] = 0
         return
-    nrows = yhi - ylo + 1
     counts[C_Y0] = ylo
-    counts[C_NROWS] = nrows
-    _row_counts(ns, ordinary, nx, ylo, nrows, rowtab)
-    rowtab[0, 0] = 0
-    rowtab[0, 1] = 0
-    for r in range(nrows):
-        rowtab[r + 1, 0] += rowtab[r, 0]
-        rowtab[r + 1, 1] += rowtab[r, 1]
-    counts[C_NRUNS] = rowtab[nrows, 0]
-    counts[C_NSPEC] = rowtab[nrows, 1]
-    _row_fill(ns, ordinary, nx, ylo, nrows, rowtab, runs, spec)
+    counts[C_NROWS] = yhi - ylo + 1
+    _dense(cells, field[0], ordinary, ent, first, last, lp, ip, tau, psm, fast)
 
 
 @njit(cache=True)
@@ -322,93 +335,14 @@ def _eq9(rho, ux, uy):
             sc + r2 * cc, sd + r2 * cd, sc - r2 * cc, sd - r2 * cd)
 
 
-@njit(cache=True, inline="always")
-def _single(f0, f1, f2, f3, f4, f5, f6, f7, f8, e, x, y, ent, lp, ip, par, tau, fe):
-    """:func:`_cell` for a cell of one particle with the standard force and the
-    ``nebb`` or ``equilibrium_swap`` operator (most covered cells), on scalars:
-    the same equations, the force from its closed form
-    ``sum_i Omega^s_i e_i`` (nebb: ``rho (u_s + u) - 2 j``; swap and the deep
-    interior: ``rho u_s - j``). Returns the nine populations and B."""
-    fracs, owner, _ = ent
-    nx = ip[I_NX]
-    ny = ip[I_NY]
-    p = owner[e]
-    eps = fracs[e]
-    rho = f0 + f1 + f2 + f3 + f4 + f5 + f6 + f7 + f8
-    jx = f1 - f3 + f5 - f6 - f7 + f8
-    jy = f2 - f4 + f5 + f6 - f7 - f8
-    dx, dy = offset_min_image(x + 0.5, y + 0.5, lp[0, p], lp[1, p], nx, ny, ip[I_PX] != 0,
-                              ip[I_PY] != 0)
-    us = lp[2, p] - lp[4, p] * dy
-    vs = lp[3, p] + lp[4, p] * dx
-    e0, e1, e2, e3, e4, e5, e6, e7, e8 = _eq9(rho, us, vs)
-    deep = False
-    if eps >= FULL:
-        ax = abs(dx) + 1.5
-        ay = abs(dy) + 1.5
-        deep = ax * ax + ay * ay <= lp[5, p] * lp[5, p]
-    if deep:
-        # B = 1: f* = f + (f^eq(u_s) - f) = f^eq(u_s)
-        fx = jx - rho * us
-        fy = jy - rho * vs
-        fe[e, 0] = fx
-        fe[e, 1] = fy
-        fe[e, 2] = dx * fy - dy * fx
-        return e0, e1, e2, e3, e4, e5, e6, e7, e8, 1.0
-    B = weight(eps, tau, ip[I_WMODE])
-    keep = 1.0 - B
-    gx = par[P_GX]
-    gy = par[P_GY]
-    o0, o1, o2, o3, o4, o5, o6, o7, o8 = collide(
-        f0, f1, f2, f3, f4, f5, f6, f7, f8, gx, gy, par, ip[I_RELAX], ip[I_FORCING])
-    if ip[I_OP] == OP_NEBB:
-        shift = par[P_SHIFT]
-        ux = (jx + shift * gx) / rho
-        uy = (jy + shift * gy) / rho
-        g0, g1, g2, g3, g4, g5, g6, g7, g8 = _eq9(rho, ux, uy)
-        m0 = e0 - g0
-        m1 = f3 - f1 + e1 - g3
-        m3 = f1 - f3 + e3 - g1
-        m2 = f4 - f2 + e2 - g4
-        m4 = f2 - f4 + e4 - g2
-        m5 = f7 - f5 + e5 - g7
-        m7 = f5 - f7 + e7 - g5
-        m6 = f8 - f6 + e6 - g8
-        m8 = f6 - f8 + e8 - g6
-        sx = rho * (us + ux) - 2.0 * jx
-        sy = rho * (vs + uy) - 2.0 * jy
-    else:
-        m0 = e0 - f0
-        m1 = e1 - f1
-        m2 = e2 - f2
-        m3 = e3 - f3
-        m4 = e4 - f4
-        m5 = e5 - f5
-        m6 = e6 - f6
-        m7 = e7 - f7
-        m8 = e8 - f8
-        sx = rho * us - jx
-        sy = rho * vs - jy
-    fx = -B * sx
-    fy = -B * sy
-    fe[e, 0] = fx
-    fe[e, 1] = fy
-    fe[e, 2] = dx * fy - dy * fx
-    return (f0 + keep * (o0 - f0) + B * m0, f1 + keep * (o1 - f1) + B * m1,
-            f2 + keep * (o2 - f2) + B * m2, f3 + keep * (o3 - f3) + B * m3,
-            f4 + keep * (o4 - f4) + B * m4, f5 + keep * (o5 - f5) + B * m5,
-            f6 + keep * (o6 - f6) + B * m6, f7 + keep * (o7 - f7) + B * m7,
-            f8 + keep * (o8 - f8) + B * m8, B)
-
-
 @njit(cache=True)
 def _cell(work, x, y, ns, sent, ent, lp, ip, par, tau):
     """The IMB collision of cell (x, y): ``work`` (5, 9) rows ``f`` (the nine
     pre-collision populations, in), ``out`` (post-collision, out) and three
     scratch rows; each of its entries' force and torque into ``ent[2]`` (fe).
     Returns the cell's B. Every case (several particles,
-    every operator, both forces); not inlined: compiled once for the runs and
-    the special cells (the common cells take :func:`_single`)."""
+    every operator, both forces); not inlined: called for the cells the band
+    sweep leaves alone (:func:`collide_cells`, :func:`collide_special`)."""
     f = work[0]
     out = work[1]
     feq = work[2]
@@ -498,101 +432,14 @@ def _cell(work, x, y, ns, sent, ent, lp, ip, par, tau):
     return B
 
 
-@njit(cache=True, parallel=True)
-def _collide_runs(fl, ns, sent, runs, rowtab, nrows, ent, lp, ip, par, tau, rowB):
-    """The runs' cells of :func:`collide_covered`, parallel over rows."""
-    nx = ip[I_NX]
-    nxa = ip[I_NXA]
-    pl = ip[I_NYA] * nxa
-    parity = ip[I_PARITY]
-    fast = ip[I_FMODE] == FORCE_STANDARD and ip[I_OP] != OP_SUPERPOSITION
-    fe = ent[2]
-    for r in prange(nrows):
-        work = np.empty((5, 9))
-        f = work[0]
-        out = work[1]
-        bsum = 0.0
-        # the runs are stored by decreasing column: read them backwards, so a row
-        # is walked in memory order
-        for t in range(rowtab[r + 1, 0] - 1, rowtab[r, 0] - 1, -1):
-            y = runs[t, 0]
-            for x in range(runs[t, 1], runs[t, 2] + 1):
-                base = y * nxa + x
-                # the AA rule of an ordinary cell (never on the border: no wrap);
-                # a cell's write slots are its read slots, the opposite direction
-                if parity == 0:
-                    f0 = fl[base]
-                    f1 = fl[pl + base]
-                    f2 = fl[2 * pl + base]
-                    f3 = fl[3 * pl + base]
-                    f4 = fl[4 * pl + base]
-                    f5 = fl[5 * pl + base]
-                    f6 = fl[6 * pl + base]
-                    f7 = fl[7 * pl + base]
-                    f8 = fl[8 * pl + base]
-                else:
-                    f0 = fl[base]
-                    f1 = fl[3 * pl + base - 1]
-                    f2 = fl[4 * pl + base - nxa]
-                    f3 = fl[pl + base + 1]
-                    f4 = fl[2 * pl + base + nxa]
-                    f5 = fl[7 * pl + base - nxa - 1]
-                    f6 = fl[8 * pl + base - nxa + 1]
-                    f7 = fl[5 * pl + base + nxa + 1]
-                    f8 = fl[6 * pl + base + nxa - 1]
-                c = y * nx + x
-                if fast and ns[c] == 1:
-                    o0, o1, o2, o3, o4, o5, o6, o7, o8, b = _single(
-                        f0, f1, f2, f3, f4, f5, f6, f7, f8, sent[c, 0], x, y, ent, lp, ip, par,
-                        tau, fe)
-                else:
-                    f[0] = f0
-                    f[1] = f1
-                    f[2] = f2
-                    f[3] = f3
-                    f[4] = f4
-                    f[5] = f5
-                    f[6] = f6
-                    f[7] = f7
-                    f[8] = f8
-                    b = _cell(work, x, y, ns, sent, ent, lp, ip, par, tau)
-                    o0 = out[0]
-                    o1 = out[1]
-                    o2 = out[2]
-                    o3 = out[3]
-                    o4 = out[4]
-                    o5 = out[5]
-                    o6 = out[6]
-                    o7 = out[7]
-                    o8 = out[8]
-                bsum += b
-                if parity == 0:
-                    fl[base] = o0
-                    fl[3 * pl + base] = o1
-                    fl[4 * pl + base] = o2
-                    fl[pl + base] = o3
-                    fl[2 * pl + base] = o4
-                    fl[7 * pl + base] = o5
-                    fl[8 * pl + base] = o6
-                    fl[5 * pl + base] = o7
-                    fl[6 * pl + base] = o8
-                else:
-                    fl[base] = o0
-                    fl[pl + base + 1] = o1
-                    fl[2 * pl + base + nxa] = o2
-                    fl[3 * pl + base - 1] = o3
-                    fl[4 * pl + base - nxa] = o4
-                    fl[5 * pl + base + nxa + 1] = o5
-                    fl[6 * pl + base + nxa - 1] = o6
-                    fl[7 * pl + base - nxa - 1] = o7
-                    fl[8 * pl + base - nxa + 1] = o8
-        rowB[r] = bsum
-
-
 @njit(cache=True)
-def _collide_special(fl, ns, sent, spec_cells, nspec, tables, ent, lp, ip, par, tau, gbuf):
-    """The other covered cells of :func:`collide_covered` (serial: a few cells
-    along walls and the border); returns their sum of B."""
+def collide_special(fl, ns, sent, spec_cells, nspec, tables, ent, lp, ip, par, tau, gbuf):
+    """After the fluid step: the IMB collision of the covered cells that are not
+    ordinary bulk cells (``spec_cells[:nspec]``, a few along walls and the
+    border; serial, by :func:`_cell`): pre-collision populations from ``gbuf``
+    (:func:`gather_special`), written through the fluid's link tables
+    ``tables = (kind, rd_t, wr_t, corr_t, zh_type)`` (``f* + corr rho`` on a
+    moving-wall link). Returns their sum of B."""
     kind, rd_t, wr_t, corr_t, zh_type = tables
     nx = ip[I_NX]
     parity = ip[I_PARITY]
@@ -623,42 +470,204 @@ def _collide_special(fl, ns, sent, spec_cells, nspec, tables, ent, lp, ip, par, 
     return bsum
 
 
-@njit(cache=True)
-def collide_covered(fl, cover, tables, ent, lp, ip, par, tau, gbuf, rowB):
-    """After the fluid step: the IMB collision of every covered cell.
-
-    ``cover = (ns, sent, runs, rowtab, spec, counts)`` of :func:`map_field`;
-    the runs' cells (left out of the fluid step) read their populations in
-    place by the AA rule for ``ip[I_PARITY]`` and write them back the same
-    way; the other covered cells take theirs from ``gbuf``
-    (:func:`gather_special`) and write through the fluid's link tables
-    ``tables = (kind, rd_t, wr_t, corr_t, zh_type)`` (``f* + corr rho`` on a
-    moving-wall link). Parallel over rows. ``rowB`` (rows + 1): per row the
-    sum of B, the last element the special cells' (see
-    :func:`body_force_weight`)."""
-    ns, sent, runs, rowtab, spec, counts = cover
-    nrows = counts[C_NROWS]
-    _collide_runs(fl, ns, sent, runs, rowtab, nrows, ent, lp, ip, par, tau, rowB)
-    rowB[nrows] = _collide_special(fl, ns, sent, spec, counts[C_NSPEC], tables, ent, lp, ip,
-                                   par, tau, gbuf)
+@njit(inline="always")
+def _band(fl, psm, spans, rows, ip, par, tau, forcing):
+    """The fused sweep of the rows that hold covered cells: the bulk spans
+    ``spans[rows[0]:rows[1]]`` (row, first, end column; the fluid's, taken
+    over for this step) get, cell by cell, the fluid's collision where the
+    dense fraction ``psm[D_FRAC]`` is 0 and the IMB collision (paper eq. 22,
+    ``nebb`` or ``equilibrium_swap``, the deep interior swapping) where it is
+    > 0, each cell's force into ``psm[D_FX], psm[D_FY]``; cells marked -1 keep
+    their populations (:func:`collide_cells` does them). One straight loop per
+    span, as the fluid's own (numba vectorises it): the options are selects,
+    the collision is the TRT form, which BGK's parameters (omega- = omega+)
+    turn into BGK, with the ``forcing`` code fixed per kernel (Guo, which
+    g = 0 turns into no forcing, or the simple forcing). AA rule for
+    ``ip[I_PARITY]``, in place."""
+    nxa = ip[I_NXA]
+    nx = ip[I_NX]
+    parity = ip[I_PARITY]
+    b1 = ip[I_WMODE] == WEIGHT_B1
+    swap = ip[I_OP] == OP_EQUILIBRIUM_SWAP
+    a2 = tau - 0.5
+    gx = par[P_GX]
+    gy = par[P_GY]
+    shift = par[P_SHIFT]
+    ny = fl.shape[0] // (9 * nxa)
+    f = fl.reshape((9, ny, nxa))
+    for s in prange(rows[0], rows[1]):
+        y = spans[s, 0]
+        x0 = spans[s, 1]
+        x1 = spans[s, 2]
+        if parity == 0:
+            R0 = f[0, y, x0:x1]
+            R1 = f[1, y, x0:x1]
+            R2 = f[2, y, x0:x1]
+            R3 = f[3, y, x0:x1]
+            R4 = f[4, y, x0:x1]
+            R5 = f[5, y, x0:x1]
+            R6 = f[6, y, x0:x1]
+            R7 = f[7, y, x0:x1]
+            R8 = f[8, y, x0:x1]
+        else:
+            # R_q: the slot cell x reads f_q from, (opposite q, x - c_q)
+            R0 = f[0, y, x0:x1]
+            R1 = f[3, y, x0 - 1:x1 - 1]
+            R2 = f[4, y - 1, x0:x1]
+            R3 = f[1, y, x0 + 1:x1 + 1]
+            R4 = f[2, y + 1, x0:x1]
+            R5 = f[7, y - 1, x0 - 1:x1 - 1]
+            R6 = f[8, y - 1, x0 + 1:x1 + 1]
+            R7 = f[5, y + 1, x0 + 1:x1 + 1]
+            R8 = f[6, y + 1, x0 - 1:x1 - 1]
+        b = y * nx + x0
+        n = x1 - x0
+        E = psm[D_FRAC, b:b + n]
+        US = psm[D_US, b:b + n]
+        VS = psm[D_VS, b:b + n]
+        DP = psm[D_DEEP, b:b + n]
+        FX = psm[D_FX, b:b + n]
+        FY = psm[D_FY, b:b + n]
+        for i in range(n):
+            f0 = R0[i]
+            f1 = R1[i]
+            f2 = R2[i]
+            f3 = R3[i]
+            f4 = R4[i]
+            f5 = R5[i]
+            f6 = R6[i]
+            f7 = R7[i]
+            f8 = R8[i]
+            eps = E[i]
+            solid = eps > 0.0
+            leave = eps < 0.0
+            eps = eps if solid else 0.0
+            B = eps if b1 else eps * a2 / ((1.0 - eps) + a2)
+            keep = 1.0 - B
+            us = US[i] if solid else 0.0
+            vs = VS[i] if solid else 0.0
+            deep = (DP[i] > 0.5) & solid
+            sw = deep | swap
+            rho = f0 + f1 + f2 + f3 + f4 + f5 + f6 + f7 + f8
+            jx = f1 - f3 + f5 - f6 - f7 + f8
+            jy = f2 - f4 + f5 + f6 - f7 - f8
+            o0, o1, o2, o3, o4, o5, o6, o7, o8 = collide(
+                f0, f1, f2, f3, f4, f5, f6, f7, f8, gx, gy, par, 1, forcing)
+            e_0, e_1, e_2, e_3, e_4, e_5, e_6, e_7, e_8 = _eq9(rho, us, vs)
+            ux = (jx + shift * gx) / rho
+            uy = (jy + shift * gy) / rho
+            g0, g1, g2, g3, g4, g5, g6, g7, g8 = _eq9(rho, ux, uy)
+            # nebb (paper eq. 23), or the equilibrium swap (the option, and the
+            # deep interior whatever the option)
+            m0 = (e_0 - f0) if sw else (e_0 - g0)
+            m1 = (e_1 - f1) if sw else (f3 - f1 + e_1 - g3)
+            m2 = (e_2 - f2) if sw else (f4 - f2 + e_2 - g4)
+            m3 = (e_3 - f3) if sw else (f1 - f3 + e_3 - g1)
+            m4 = (e_4 - f4) if sw else (f2 - f4 + e_4 - g2)
+            m5 = (e_5 - f5) if sw else (f7 - f5 + e_5 - g7)
+            m6 = (e_6 - f6) if sw else (f8 - f6 + e_6 - g8)
+            m7 = (e_7 - f7) if sw else (f5 - f7 + e_7 - g5)
+            m8 = (e_8 - f8) if sw else (f6 - f8 + e_8 - g6)
+            # sum_i Omega^s_i e_i in closed form (nebb: rho (u_s + u) - 2 j; swap:
+            # rho u_s - j)
+            sx = (rho * us - jx) if sw else (rho * (us + ux) - 2.0 * jx)
+            sy = (rho * vs - jy) if sw else (rho * (vs + uy) - 2.0 * jy)
+            FX[i] = -B * sx
+            FY[i] = -B * sy
+            # out_q goes where f_{-q} was read; a fluid cell takes the fluid's
+            # collision as it is, a cell left alone its populations
+            R0[i] = f0 if leave else (f0 + keep * (o0 - f0) + B * m0 if solid else o0)
+            R3[i] = f3 if leave else (f1 + keep * (o1 - f1) + B * m1 if solid else o1)
+            R4[i] = f4 if leave else (f2 + keep * (o2 - f2) + B * m2 if solid else o2)
+            R1[i] = f1 if leave else (f3 + keep * (o3 - f3) + B * m3 if solid else o3)
+            R2[i] = f2 if leave else (f4 + keep * (o4 - f4) + B * m4 if solid else o4)
+            R7[i] = f7 if leave else (f5 + keep * (o5 - f5) + B * m5 if solid else o5)
+            R8[i] = f8 if leave else (f6 + keep * (o6 - f6) + B * m6 if solid else o6)
+            R5[i] = f5 if leave else (f7 + keep * (o7 - f7) + B * m7 if solid else o7)
+            R6[i] = f6 if leave else (f8 + keep * (o8 - f8) + B * m8 if solid else o8)
 
 
 @njit(cache=True, parallel=True)
-def reduce_forces(fe, first, last, lp, F, T):
-    """``F[p] = sum of fe[e, :2]``, ``T[p] = sum of fe[e, 2]`` over particle p's
-    entries ``first[p] <= e < last[p]``, in entry order (the same sums with
-    any number of threads). Entries dropped by :func:`map_field` hold 0."""
-    for p in prange(F.shape[0]):
+def band_sweep_guo(fl, psm, spans, rows, ip, par, tau):
+    """:func:`_band` with Guo forcing (and no forcing: g = 0)."""
+    _band(fl, psm, spans, rows, ip, par, tau, 2)
+
+
+@njit(cache=True, parallel=True)
+def band_sweep_simple(fl, psm, spans, rows, ip, par, tau):
+    """:func:`_band` with the simple forcing (paper eq. 13)."""
+    _band(fl, psm, spans, rows, ip, par, tau, 1)
+
+
+#: the band sweep for the fluid's forcing code (none and Guo share one)
+BAND_SWEEPS = {0: band_sweep_guo, 1: band_sweep_simple, 2: band_sweep_guo}
+
+
+@njit(cache=True, parallel=True)
+def collide_cells(fl, cells, n, ns, sent, ent, lp, ip, par, tau, bcell):
+    """The IMB collision of the ordinary covered cells ``cells[:n]`` the band
+    sweep leaves alone (shared by several particles; every covered cell with
+    the ``superposition`` operator or the ``paper`` force), by :func:`_cell`,
+    reading and writing in place by the AA rule (they are taken over from the
+    fluid, so their populations are the pre-collision ones); each cell's B into
+    ``bcell``. Parallel over the cells (each writes its own entries)."""
+    nx = ip[I_NX]
+    nxa = ip[I_NXA]
+    pl = ip[I_NYA] * nxa
+    parity = ip[I_PARITY]
+    for u in prange(n):
+        work = np.empty((5, 9))
+        f = work[0]
+        out = work[1]
+        c = cells[u]
+        y = c // nx
+        x = c - y * nx
+        base = y * nxa + x
+        for q in range(9):
+            if parity == 0:
+                f[q] = fl[q * pl + base]
+            else:
+                f[q] = fl[OPPOSITE[q] * pl + base - CY[q] * nxa - CX[q]]
+        bcell[u] = _cell(work, x, y, ns, sent, ent, lp, ip, par, tau)
+        for q in range(9):
+            if parity == 0:
+                fl[OPPOSITE[q] * pl + base] = out[q]
+            else:
+                fl[q * pl + base + CY[q] * nxa + CX[q]] = out[q]
+
+
+@njit(cache=True, parallel=True)
+def reduce_forces(cells, ent, psm, first, last, FT, pB):
+    """Per particle p, in entry order ``first[p] <= e < last[p]`` (the same sums
+    with any number of threads): ``FT[p] = (fx, fy, torque)``, from the band
+    sweep's per-cell force for a cell it swept (``psm[D_FRAC] > 0``: an
+    ordinary cell p covers alone; ``psm[D_FX], psm[D_FY]``, with the cell's
+    offset and B that :func:`_dense` left in the entry's ``fe`` row) and from
+    the entry's ``fe`` otherwise (entries dropped by :func:`map_field` hold 0);
+    ``pB[p]``: the sum of B over the cells swept (the body-force bookkeeping)."""
+    fe = ent[2]
+    for p in prange(FT.shape[0]):
         sx = 0.0
         sy = 0.0
         st = 0.0
+        sb = 0.0
         for e in range(first[p], last[p]):
-            sx += fe[e, 0]
-            sy += fe[e, 1]
-            st += fe[e, 2]
-        F[p, 0] = sx
-        F[p, 1] = sy
-        T[p] = st
+            c = cells[e]
+            if psm[D_FRAC, c] > 0.0:
+                fx = psm[D_FX, c]
+                fy = psm[D_FY, c]
+                sx += fx
+                sy += fy
+                st += fe[e, 0] * fy - fe[e, 1] * fx
+                sb += fe[e, 2]
+            else:
+                sx += fe[e, 0]
+                sy += fe[e, 1]
+                st += fe[e, 2]
+        FT[p, 0] = sx
+        FT[p, 1] = sy
+        FT[p, 2] = st
+        pB[p] = sb
 
 
 @njit(cache=True)
@@ -677,7 +686,8 @@ def clear_dropped(cells, m, ns, sent, fe):
             fe[e, 2] = 0.0
 
 
-def body_force_weight(rowB, nrows):
-    """``sum_cells B`` of the step (:func:`collide_covered`'s per-row sums, in
-    row order, then the special cells')."""
-    return float(np.sum(rowB[:nrows])) + float(rowB[nrows])
+def body_force_weight(pB, bcell, nmulti, bspec):
+    """``sum_cells B`` of the step: the particles' sums over the cells they
+    cover alone (:func:`reduce_forces`, in particle order), the shared cells'
+    (:func:`collide_cells`) and the special cells' (:func:`collide_special`)."""
+    return float(np.sum(pB)) + float(np.sum(bcell[:nmulti])) + float(bspec)

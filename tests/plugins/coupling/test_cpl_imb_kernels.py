@@ -105,8 +105,10 @@ def test_weight_kernel():
 
 def test_field_slots_against_numpy():
     """map_field: every cell holds exactly the list entries of the particles
-    covering it, in particle order; the runs and special cells partition the
-    covered cells; ns is cleared where the previous call wrote."""
+    covering it, in particle order; the dense fields hold, for a cell one
+    particle covers alone, its fraction and the particle's velocity at the
+    cell centre, -1 for the other covered cells; the shared and special lists
+    partition those; everything is cleared where the previous call wrote."""
     from lbdem.plugin_manager import get_registry
     cls = get_registry().get("solid_fraction", "sector_triangle")
     sf = cls(cls.Config())
@@ -118,32 +120,46 @@ def test_field_slots_against_numpy():
     sent = np.zeros((nx * ny, K.SLOTS), np.int32)
     ucell = np.zeros(4000, np.int64)
     counts = np.zeros(6, np.int64)
-    rowtab = np.zeros((ny + 1, 2), np.int64)
+    psm = np.zeros((6, nx * ny))
+    ip = np.zeros(K.N_IP, np.int64)
+    ip[[K.I_NX, K.I_NY, K.I_PX, K.I_PY]] = (nx, ny, 1, 1)
     for centers, radii in (([[10.2, 10.1], [14.0, 11.0], [12.1, 13.9]], [3.3, 3.1, 2.7]),
                            ([[3.0, 17.5], [20.5, 4.2]], [2.5, 3.9])):
         res = sf.compute(centers, radii, (ny, nx), (True, True), field=False)
         m = res.cells.size
-        runs = np.zeros((m, 3), np.int64)
-        spec = np.zeros(m, np.int64)
-        K.map_field(res.cells, m, nx, ordinary, (ns, sent, ucell), runs, spec, rowtab, counts)
         owner = res.particle_index()
+        n = len(radii)
+        first, last = res.offsets[:-1].copy(), res.offsets[1:].copy()
+        lp = np.zeros((6, n))
+        lp[0], lp[1] = np.array(centers).T
+        lp[2], lp[3], lp[4], lp[5] = 0.01, -0.02, 0.003, radii
+        multi = np.zeros(m, np.int64)
+        spec = np.zeros(m, np.int64)
+        K.map_field(res.cells, m, ordinary, (ns, sent, ucell), (multi, spec),
+                    (res.fractions, owner, np.zeros((m, 3))), first, last, lp, ip, 0.8, psm,
+                    counts)
         expect = {}
         for e in range(m):
             expect.setdefault(int(res.cells[e]), []).append(e)
         assert counts[K.C_NU] == len(expect) and counts[K.C_OVER] == 0
         assert set(np.flatnonzero(ns)) == set(expect)
+        assert set(np.flatnonzero(psm[K.D_FRAC])) == set(expect)
         for c, es in expect.items():
             assert list(sent[c, :ns[c]]) == es
             assert list(owner[es]) == sorted(owner[es])
-        got = set()
-        for y, x0, x1 in runs[:counts[K.C_NRUNS]]:
-            cells = set(range(y * nx + x0, y * nx + x1 + 1))
-            assert not cells & got
-            got |= cells
-            assert all(ordinary[c] for c in cells)
+            if len(es) == 1 and ordinary[c]:
+                p = owner[es[0]]
+                dx = (c % nx + 0.5 - lp[0, p] + nx / 2) % nx - nx / 2
+                dy = (c // nx + 0.5 - lp[1, p] + ny / 2) % ny - ny / 2
+                assert psm[K.D_FRAC, c] == res.fractions[es[0]]
+                assert abs(psm[K.D_US, c] - (0.01 - 0.003 * dy)) < 1e-15
+                assert abs(psm[K.D_VS, c] - (-0.02 + 0.003 * dx)) < 1e-15
+            else:
+                assert psm[K.D_FRAC, c] == -1.0
+        shared = set(multi[:counts[K.C_NMULTI]].tolist())
         special = set(spec[:counts[K.C_NSPEC]].tolist())
-        assert not special & got and special | got == set(expect)
-        assert all(not ordinary[c] for c in special)
+        assert shared == {c for c, es in expect.items() if len(es) > 1 and ordinary[c]}
+        assert special == {c for c in expect if not ordinary[c]}
         assert (res.raw_field() > 1).any() or len(radii) == 2
 
 
