@@ -52,15 +52,20 @@ Data layout (the PSM layout of waLBerla's ``partially_saturated_cells_method``):
   the cell, and ``sent`` (int32, (cells, SLOTS)): their list entries, in
   particle order (:func:`map_field`, serial scatter: the slot order, and so
   every sum, is the same with any thread count);
-* the covered cells as row runs of ordinary bulk cells (the fluid leaves them
-  out of its sweep, ``take_over_cells``: their populations are still the
-  pre-collision ones when :func:`collide_covered` reads them in place) and a
-  list of the other covered cells (next to a wall or on the domain border:
-  the fluid sweeps them, so their pre-collision populations are gathered
-  before the fluid step, :func:`gather_special`);
-* per list entry its force and torque ``fe`` (entries, 3), written by the
-  cell that holds the entry; :func:`reduce_forces` sums each particle's
-  entries in list order (parallel over particles, deterministic).
+* dense per-cell fields ``psm`` (:data:`D_FRAC` ...) for the cells one
+  particle covers alone: fraction, the particle's velocity at the cell
+  centre, deep-interior flag (:func:`_dense`, parallel over particles), and
+  the cell's force (written by the sweep);
+* the bulk spans of every row holding a covered cell are taken over from the
+  fluid (``take_over_cells``) and swept by :func:`band_sweep` in one fused
+  pass (fluid cells: the fluid's collision; covered cells: the IMB
+  collision); the cells shared by several particles (:func:`collide_cells`)
+  and the covered cells next to a wall or on the border (pre-collision
+  populations gathered before the fluid step, :func:`gather_special`,
+  :func:`collide_special`) take the general per-cell kernel :func:`_cell`,
+  which writes each entry's force and torque into ``fe`` (entries, 3);
+* :func:`reduce_forces` sums each particle's cells in list order (parallel
+  over particles, deterministic).
 
 Each kernel has a NumPy twin in ``reference.py`` (the whole step there,
 :class:`~.reference.ReferenceIMB`).
@@ -89,7 +94,7 @@ FULL = 1.0 - 1e-12
 #: most four to a cell: four disks in square packing around the cell)
 SLOTS = 4
 
-#: the integer parameters of :func:`collide_covered`, indices of ``ip``
+#: the integer parameters of the kernels, indices of ``ip``
 (I_NX, I_NY, I_NYA, I_NXA, I_PX, I_PY, I_PARITY, I_OP, I_FMODE, I_WMODE, I_RELAX,
  I_FORCING) = range(12)
 N_IP = 12
