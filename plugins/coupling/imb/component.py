@@ -92,7 +92,11 @@ class Imb(CouplingBase):
         self.bcell = np.zeros(0)
         self.spec = np.zeros(0, np.int64)
         self.runs = np.zeros((0, 3), np.int64)
-        self._band = np.zeros(2, np.int64)
+        self.nruns = 0
+        #: per row, the first and last column of its covered cells
+        self.xr = np.empty((self.ny, 2), np.int64)
+        self.xr[:, 0] = self.nx
+        self.xr[:, 1] = -1
         self._bspec = 0.0
         self.gbuf = np.zeros((0, 9))
         self.fe = np.zeros((0, 3))
@@ -231,7 +235,7 @@ class Imb(CouplingBase):
         self.fe = _grown(self.fe, m)
         K.map_field(self.cells, m, self.ordinary, (self.ns, self.sent, self.ucell),
                     (self.multi, self.spec), (self.fracs, self.owner, self.fe), self.first,
-                    self.last, self.lp, self.ip, self.tau, self.psm, self.counts)
+                    self.last, self.lp, self.ip, self.tau, self.psm, self.xr, self.counts)
         self._mapped = True
         self.bcell = _grown(self.bcell, int(self.counts[K.C_NMULTI]))
         self.gbuf = _grown(self.gbuf, int(self.counts[K.C_NSPEC]))
@@ -243,26 +247,17 @@ class Imb(CouplingBase):
                           stacklevel=2)
 
     def _take_over(self):
-        """The fluid leaves the bulk spans of the rows holding covered cells out
-        of its next step: the band sweep does them."""
-        y0 = int(self.counts[K.C_Y0])
-        y1 = y0 + int(self.counts[K.C_NROWS])
+        """The fluid leaves the cells of the band sweep (:func:`K.band_runs`:
+        in each row holding covered cells, the bulk cells from the first to
+        the last covered one) out of its next step."""
         a = self.fluid.take_over_buffers(0)
-        spans, row_start = a[0], a[1]
-        s0, s1 = int(row_start[y0]), int(row_start[y1])
-        self._band[0], self._band[1] = s0, s1
-        self._spans = spans
-        k = s1 - s0
-        self.runs = _grown(self.runs, k)
-        band = spans[s0:s1]
-        self.runs[:k, 0] = band[:, 0]
-        self.runs[:k, 1] = band[:, 1]
-        self.runs[:k, 2] = band[:, 2] - 1
-        want = int(np.sum(band[:, 2] - band[:, 1]))
-        got = self.fluid.take_over_cells(self.runs, k)
+        self.runs = _grown(self.runs, int(self.counts[K.C_NROWS]) * max(
+            1, int(np.max(np.diff(a[1]))) if a[1].size > 1 else 1))
+        self.nruns, want = K.band_runs(a[0], a[1], self.xr, self.counts, self.runs)
+        got = self.fluid.take_over_cells(self.runs, self.nruns)
         if got != want:
-            raise RuntimeError(f"imb: the fluid took over {got} of the {want} bulk cells of "
-                               "the rows holding particles")
+            raise RuntimeError(f"imb: the fluid took over {got} of the {want} bulk cells "
+                               "around the particles")
 
     def run_geometry(self, sim) -> None:
         self._parity = p = self.fluid.parity
@@ -294,7 +289,7 @@ class Imb(CouplingBase):
         fl = self.fluid.f.reshape(-1)
         ent = (self.fracs, self.owner, self.fe)
         par = self.fluid.par
-        self._sweep(fl, self.psm, self._spans, self._band, self.ip, par, self.tau)
+        self._sweep(fl, self.psm, self.runs, self.nruns, self.ip, par, self.tau)
         nm = int(self.counts[K.C_NMULTI])
         if nm:
             K.collide_cells(fl, self.multi, nm, self.ns, self.sent, ent, self.lp, self.ip, par,

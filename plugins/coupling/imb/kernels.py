@@ -56,9 +56,9 @@ Data layout (the PSM layout of waLBerla's ``partially_saturated_cells_method``):
   particle covers alone: fraction, the particle's velocity at the cell
   centre, deep-interior flag (:func:`_dense`, parallel over particles), and
   the cell's force (written by the sweep);
-* the bulk spans of every row holding a covered cell are taken over from the
-  fluid (``take_over_cells``) and swept by :func:`band_sweep` in one fused
-  pass (fluid cells: the fluid's collision; covered cells: the IMB
+* in every row holding covered cells, the bulk cells between the first and
+  the last covered one (:func:`band_runs`) are taken over from the fluid
+  (``take_over_cells``) and swept by the band sweep in one fused pass (fluid cells: the fluid's collision; covered cells: the IMB
   collision); the cells shared by several particles (:func:`collide_cells`)
   and the covered cells next to a wall or on the border (pre-collision
   populations gathered before the fluid step, :func:`gather_special`,
@@ -161,15 +161,19 @@ def ordinary_mask(kind):
 
 
 @njit(cache=True)
-def _scatter(cells, m, nx, field, psm, counts):
-    """Clear the previous step's cells (``ns`` and the dense fraction), put
-    every entry into the next free slot of its cell (serial, entry order);
-    returns the first and last row covered."""
+def _scatter(cells, m, nx, field, psm, xr, counts):
+    """Clear the previous step's cells (``ns`` and the dense fraction) and row
+    ranges, put every entry into the next free slot of its cell (serial,
+    entry order) and widen its row's range ``xr[y] = (first, last column)``
+    of covered cells; returns the first and last row covered."""
     ns, sent, ucell = field
     for u in range(counts[C_NU]):
         c = ucell[u]
         ns[c] = 0
         psm[D_FRAC, c] = 0.0
+    for y in range(counts[C_Y0], counts[C_Y0] + counts[C_NROWS]):
+        xr[y, 0] = nx
+        xr[y, 1] = -1
     nu = 0
     over = 0
     ylo = 1 << 62
@@ -181,8 +185,11 @@ def _scatter(cells, m, nx, field, psm, counts):
             ucell[nu] = c
             nu += 1
             y = c // nx
+            x = c - y * nx
             ylo = min(ylo, y)
             yhi = max(yhi, y)
+            xr[y, 0] = min(xr[y, 0], x)
+            xr[y, 1] = max(xr[y, 1], x)
         if k < SLOTS:
             sent[c, k] = e
             ns[c] = k + 1
@@ -261,7 +268,7 @@ def _dense(cells, ns, ordinary, ent, first, last, lp, ip, tau, psm, fast):
 
 
 @njit(cache=True)
-def map_field(cells, m, ordinary, field, lists, ent, first, last, lp, ip, tau, psm, counts):
+def map_field(cells, m, ordinary, field, lists, ent, first, last, lp, ip, tau, psm, xr, counts):
     """The covered cells of this step, from the list entries ``cells[:m]``.
 
     ``field = (ns, sent, ucell)``: first the cells of the previous step
@@ -269,10 +276,11 @@ def map_field(cells, m, ordinary, field, lists, ent, first, last, lp, ip, tau, p
     the next free slot of its cell (serial, in entry order: the slot order,
     and so every sum, is the same with any thread count) and the covered cells
     listed in ``ucell`` (entries past ``SLOTS`` per cell are dropped and
-    counted). Then the lists of :func:`_split` and the dense fields of
-    :func:`_dense`. Sets ``counts`` (C_* indices: the rows ``C_Y0`` ..
+    counted), each row's range of covered columns in ``xr`` (rows, 2; empty:
+    ``(nx, -1)``; set so before the first call). Then the lists of
+    :func:`_split` and the dense fields of :func:`_dense`. Sets ``counts`` (C_* indices: the rows ``C_Y0`` ..
     ``C_Y0 + C_NROWS - 1`` hold every covered cell)."""
-    ylo, yhi = _scatter(cells, m, ip[I_NX], field, psm, counts)
+    ylo, yhi = _scatter(cells, m, ip[I_NX], field, psm, xr, counts)
     fast = ip[I_FMODE] == FORCE_STANDARD and ip[I_OP] != OP_SUPERPOSITION
     _split(field, ordinary, fast, lists, counts)
     if counts[C_NU] == 0:
@@ -282,6 +290,32 @@ def map_field(cells, m, ordinary, field, lists, ent, first, last, lp, ip, tau, p
     counts[C_Y0] = ylo
     counts[C_NROWS] = yhi - ylo + 1
     _dense(cells, field[0], ordinary, ent, first, last, lp, ip, tau, psm, fast)
+
+
+@njit(cache=True)
+def band_runs(spans, row_start, xr, counts, runs):
+    """The cells the band sweep does: in each row holding covered cells, each
+    bulk span (the fluid's ``spans``, row, first, end column; ``row_start``
+    per row) cut to the row's range of covered columns ``xr``, as
+    ``runs[k] = (row, first, last column)`` (inclusive, what the fluid's
+    ``take_over_cells`` takes). Returns ``(k, cells)``."""
+    k = 0
+    cells = 0
+    for y in range(counts[C_Y0], counts[C_Y0] + counts[C_NROWS]):
+        a = xr[y, 0]
+        b = xr[y, 1]
+        if b < a:
+            continue
+        for s in range(row_start[y], row_start[y + 1]):
+            x0 = max(spans[s, 1], a)
+            x1 = min(spans[s, 2] - 1, b)
+            if x1 >= x0:
+                runs[k, 0] = y
+                runs[k, 1] = x0
+                runs[k, 2] = x1
+                k += 1
+                cells += x1 + 1 - x0
+    return k, cells
 
 
 @njit(cache=True)
@@ -476,10 +510,10 @@ def collide_special(fl, ns, sent, spec_cells, nspec, tables, ent, lp, ip, par, t
 
 
 @njit(inline="always")
-def _band(fl, psm, spans, rows, ip, par, tau, forcing):
-    """The fused sweep of the rows that hold covered cells: the bulk spans
-    ``spans[rows[0]:rows[1]]`` (row, first, end column; the fluid's, taken
-    over for this step) get, cell by cell, the fluid's collision where the
+def _band(fl, psm, runs, nruns, ip, par, tau, forcing):
+    """The fused sweep of the cells around the particles: the runs
+    ``runs[:nruns]`` of :func:`band_runs` (row, first, last column; taken over
+    from the fluid for this step) get, cell by cell, the fluid's collision where the
     dense fraction ``psm[D_FRAC]`` is 0 and the IMB collision (paper eq. 22,
     ``nebb`` or ``equilibrium_swap``, the deep interior swapping) where it is
     > 0, each cell's force into ``psm[D_FX], psm[D_FY]``; cells marked -1 keep
@@ -500,10 +534,10 @@ def _band(fl, psm, spans, rows, ip, par, tau, forcing):
     shift = par[P_SHIFT]
     ny = fl.shape[0] // (9 * nxa)
     f = fl.reshape((9, ny, nxa))
-    for s in prange(rows[0], rows[1]):
-        y = spans[s, 0]
-        x0 = spans[s, 1]
-        x1 = spans[s, 2]
+    for s in prange(nruns):
+        y = runs[s, 0]
+        x0 = runs[s, 1]
+        x1 = runs[s, 2] + 1
         if parity == 0:
             R0 = f[0, y, x0:x1]
             R1 = f[1, y, x0:x1]
@@ -593,15 +627,15 @@ def _band(fl, psm, spans, rows, ip, par, tau, forcing):
 
 
 @njit(cache=True, parallel=True)
-def band_sweep_guo(fl, psm, spans, rows, ip, par, tau):
+def band_sweep_guo(fl, psm, runs, nruns, ip, par, tau):
     """:func:`_band` with Guo forcing (and no forcing: g = 0)."""
-    _band(fl, psm, spans, rows, ip, par, tau, 2)
+    _band(fl, psm, runs, nruns, ip, par, tau, 2)
 
 
 @njit(cache=True, parallel=True)
-def band_sweep_simple(fl, psm, spans, rows, ip, par, tau):
+def band_sweep_simple(fl, psm, runs, nruns, ip, par, tau):
     """:func:`_band` with the simple forcing (paper eq. 13)."""
-    _band(fl, psm, spans, rows, ip, par, tau, 1)
+    _band(fl, psm, runs, nruns, ip, par, tau, 1)
 
 
 #: the band sweep for the fluid's forcing code (none and Guo share one)

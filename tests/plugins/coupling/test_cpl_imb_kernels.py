@@ -121,6 +121,8 @@ def test_field_slots_against_numpy():
     ucell = np.zeros(4000, np.int64)
     counts = np.zeros(6, np.int64)
     psm = np.zeros((6, nx * ny))
+    xr = np.empty((ny, 2), np.int64)
+    xr[:, 0], xr[:, 1] = nx, -1
     ip = np.zeros(K.N_IP, np.int64)
     ip[[K.I_NX, K.I_NY, K.I_PX, K.I_PY]] = (nx, ny, 1, 1)
     for centers, radii in (([[10.2, 10.1], [14.0, 11.0], [12.1, 13.9]], [3.3, 3.1, 2.7]),
@@ -136,7 +138,7 @@ def test_field_slots_against_numpy():
         multi = np.zeros(m, np.int64)
         spec = np.zeros(m, np.int64)
         K.map_field(res.cells, m, ordinary, (ns, sent, ucell), (multi, spec),
-                    (res.fractions, owner, np.zeros((m, 3))), first, last, lp, ip, 0.8, psm,
+                    (res.fractions, owner, np.zeros((m, 3))), first, last, lp, ip, 0.8, psm, xr,
                     counts)
         expect = {}
         for e in range(m):
@@ -160,6 +162,9 @@ def test_field_slots_against_numpy():
         special = set(spec[:counts[K.C_NSPEC]].tolist())
         assert shared == {c for c, es in expect.items() if len(es) > 1 and ordinary[c]}
         assert special == {c for c in expect if not ordinary[c]}
+        for y in range(ny):
+            xs = [c % nx for c in expect if c // nx == y]
+            assert tuple(xr[y]) == ((min(xs), max(xs)) if xs else (nx, -1))
         assert (res.raw_field() > 1).any() or len(radii) == 2
 
 
