@@ -93,6 +93,7 @@ class Imb(CouplingBase):
         self.spec = np.zeros(0, np.int64)
         self.runs = np.zeros((0, 3), np.int64)
         self.nruns = 0
+        self._span_rows = None
         #: per row, the first and last column of its covered cells
         self.xr = np.empty((self.ny, 2), np.int64)
         self.xr[:, 0] = self.nx
@@ -251,8 +252,10 @@ class Imb(CouplingBase):
         in each row holding covered cells, the bulk cells from the first to
         the last covered one) out of its next step."""
         a = self.fluid.take_over_buffers(0)
-        self.runs = _grown(self.runs, int(self.counts[K.C_NROWS]) * max(
-            1, int(np.max(np.diff(a[1]))) if a[1].size > 1 else 1))
+        if self._span_rows is None:
+            # the most bulk spans a row has (the fluid's tables do not change)
+            self._span_rows = max(1, int(np.max(np.diff(a[1]))) if a[1].size > 1 else 1)
+        self.runs = _grown(self.runs, int(self.counts[K.C_NROWS]) * self._span_rows)
         self.nruns, want = K.band_runs(a[0], a[1], self.xr, self.counts, self.runs)
         got = self.fluid.take_over_cells(self.runs, self.nruns)
         if got != want:

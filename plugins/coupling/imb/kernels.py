@@ -178,13 +178,16 @@ def _scatter(cells, m, nx, field, psm, xr, counts):
     over = 0
     ylo = 1 << 62
     yhi = -1
+    # the row as (c + 1/2) / nx in floating point (see _dense): an integer
+    # division per covered cell cost more than the rest of this loop
+    inv_nx = 1.0 / nx
     for e in range(m):
         c = cells[e]
         k = ns[c]
         if k == 0:
             ucell[nu] = c
             nu += 1
-            y = c // nx
+            y = int((c + 0.5) * inv_nx)
             x = c - y * nx
             ylo = min(ylo, y)
             yhi = max(yhi, y)
