@@ -72,6 +72,21 @@ class Imb(CouplingBase):
                        "fraction where several do, the lower id on a tie), -1 in fluid "
                        "cells"}
 
+    #: bytes per cell of the cell field: particles per cell (1), their entries
+    #: (SLOTS int32), the dense fields (6 float64), the ordinary-cell mask (1)
+    FIELD_BYTES_PER_CELL = 1 + 4 * K.SLOTS + 8 * 6 + 1
+
+    @classmethod
+    def memory_estimate(cls, scene, cfg) -> int:
+        """The cell field (:data:`FIELD_BYTES_PER_CELL` per cell, allocated at
+        set-up whatever the particles); the per-entry lists are small beside it.
+        0 for a scene without a grid (the coupling's check refuses it)."""
+        cells = scene.skeleton.domain.cells
+        if not cells:
+            return 0
+        nx, ny = cells
+        return cls.FIELD_BYTES_PER_CELL * nx * ny
+
     def setup(self, sim) -> None:
         super().setup(sim)
         cfg = self.config

@@ -212,3 +212,15 @@ def test_strategy_with_compute_only():
         out.append((c.force.copy(), natural(sim).copy()))
     assert np.abs(out[0][0]).max() > 1e-6
     assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
+
+
+def test_memory_estimate_is_the_cell_field():
+    """``lbdem check``'s memory estimate for imb equals the bytes of the cell
+    field the component allocates (lbdem.config.resources)."""
+    from lbdem.config import resources
+    from lbdem.config.scene import load_scene
+    sc = scene(NX, NY, particles=PARTS, coupling={"type": "imb"})
+    est = resources.estimate_memory(load_scene(sc))
+    c = coupling_of(lbdem.Simulation(scene=sc))
+    field = c.ns.nbytes + c.sent.nbytes + c.psm.nbytes + c.ordinary.nbytes
+    assert est.parts["coupling"] == field == NX * NY * 66
