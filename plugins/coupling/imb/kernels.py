@@ -243,8 +243,7 @@ def _dense(cells, ns, ordinary, ent, first, last, lp, ip, tau, psm, fast):
     # the cell's row as (c + 1/2) / nx in floating point: never within rounding
     # of an integer (c + 1/2 is a half-integer), and no integer division
     inv_nx = 1.0 / nx
-    b1 = ip[I_WMODE] == WEIGHT_B1
-    a2 = tau - 0.5
+    wmode = ip[I_WMODE]
     for p in prange(first.shape[0]):
         Xp = lp[0, p]
         Yp = lp[1, p]
@@ -267,7 +266,7 @@ def _dense(cells, ns, ordinary, ent, first, last, lp, ip, tau, psm, fast):
             # for the reduction: the cell's offset (the torque's lever) and its B
             fe[e, 0] = dx
             fe[e, 1] = dy
-            fe[e, 2] = eps if b1 else eps * a2 / ((1.0 - eps) + a2)
+            fe[e, 2] = weight(eps, tau, wmode)
 
 
 @njit(cache=True)
@@ -584,6 +583,7 @@ def _band(fl, psm, runs, nruns, ip, par, tau, forcing):
             solid = eps > 0.0
             leave = eps < 0.0
             eps = eps if solid else 0.0
+            # weight() as a select (paper eq. 19 or B1), which keeps the loop vectorised
             B = eps if b1 else eps * a2 / ((1.0 - eps) + a2)
             keep = 1.0 - B
             us = US[i] if solid else 0.0
